@@ -1,0 +1,97 @@
+"""`colorlab bench`: per-frame cost of Follower.step beside the lecture's callback, same frames."""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable, Sequence
+
+import cv2
+import numpy as np
+
+from .config import FollowerConfig
+from .follower import Follower
+from .lecture import lecture_callback
+
+
+def bench_frames(n: int = 24, size: tuple[int, int] = (480, 640), seed: int = 0) -> list[np.ndarray]:
+    """Frames like the robot's: textured floor, a red ball somewhere, clutter, sensor noise."""
+    rng = np.random.default_rng(seed)
+    h, w = size
+    frames = []
+    for _ in range(n):
+        img = np.empty((h, w, 3), np.uint8)
+        img[:] = rng.integers(60, 140, 3)
+        img[h // 2:] = (img[h // 2:] * 0.8).astype(np.uint8)
+        for _ in range(rng.integers(0, 6)):
+            c = tuple(int(v) for v in rng.integers(0, 256, 3))
+            x, y = int(rng.integers(0, w)), int(rng.integers(0, h))
+            cv2.rectangle(img, (x, y), (x + int(rng.integers(5, 80)), y + int(rng.integers(5, 80))), c, -1)
+        if rng.random() < 0.85:
+            r = int(rng.integers(15, 120))
+            cv2.circle(img, (int(rng.integers(0, w)), int(rng.integers(h // 4, h))), r, (30, 30, 210), -1)
+        noise = rng.normal(0, 6, img.shape)
+        frames.append(np.clip(img + noise, 0, 255).astype(np.uint8))
+    return frames
+
+
+def time_per_frame(fn: Callable[[np.ndarray], object], frames: Sequence[np.ndarray],
+                   repeats: int = 5) -> float:
+    """Median over `repeats` of the mean milliseconds per frame."""
+    for f in frames[:3]:
+        fn(f)
+    runs = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        for f in frames:
+            fn(f)
+        runs.append((time.perf_counter() - t0) * 1000 / len(frames))
+    return float(np.median(runs))
+
+
+def same_choice(frames: Sequence[np.ndarray], a: Follower, b: Follower, tol_px: int = 5) -> float:
+    """Fraction of frames on which two followers pick the same target (or both none): centroids
+    within tol_px, or within 2% of the frame width for large blobs."""
+    agree = 0
+    for f in frames:
+        sa, sb = a.step(f), b.step(f)
+        if sa.blob is None and sb.blob is None:
+            agree += 1
+        elif sa.blob is not None and sb.blob is not None:
+            tol = max(tol_px, 0.02 * f.shape[1])
+            agree += abs(sa.blob.cx - sb.blob.cx) <= tol and abs(sa.blob.cy - sb.blob.cy) <= tol
+    return agree / len(frames)
+
+
+def run(frames: Sequence[np.ndarray] | None = None, repeats: int = 5) -> dict[str, float]:
+    """Time the lecture, the follower at full and half scale, and cvtColor alone; return numbers."""
+    frames = list(frames) if frames is not None else bench_frames()
+    full = Follower(FollowerConfig())
+    half = Follower(FollowerConfig(process_scale=0.5))
+    lecture_ms = time_per_frame(lambda f: lecture_callback(f), frames, repeats)
+    step_ms = time_per_frame(full.step, frames, repeats)
+    half_ms = time_per_frame(half.step, frames, repeats)
+    floor_ms = time_per_frame(lambda f: cv2.cvtColor(f, cv2.COLOR_BGR2HSV), frames, repeats)
+    return {
+        "frames": len(frames),
+        "lecture_ms": lecture_ms,
+        "step_ms": step_ms,
+        "step_half_ms": half_ms,
+        "cvtcolor_ms": floor_ms,
+        "step_vs_lecture": step_ms / lecture_ms,
+        "half_vs_lecture": half_ms / lecture_ms,
+        "half_same_choice": same_choice(frames, full, half),
+    }
+
+
+def report(r: dict[str, float]) -> str:
+    return "\n".join([
+        f"frames: {r['frames']} at 640x480 (median of repeated runs, ms per frame)",
+        f"  lecture image_callback work      {r['lecture_ms']:7.3f} ms   1.00",
+        f"  Follower.step (defaults)         {r['step_ms']:7.3f} ms   "
+        f"{r['step_vs_lecture']:.2f} x lecture",
+        f"  Follower.step (process_scale .5) {r['step_half_ms']:7.3f} ms   "
+        f"{r['half_vs_lecture']:.2f} x lecture",
+        f"  cv2.cvtColor alone (the floor)   {r['cvtcolor_ms']:7.3f} ms   "
+        f"{r['cvtcolor_ms'] / r['lecture_ms']:.2f} x lecture",
+        f"  same target at scale .5: {r['half_same_choice'] * 100:.0f}% of frames",
+    ])

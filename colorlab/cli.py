@@ -1,0 +1,125 @@
+"""The `colorlab` command line. Each subcommand is a thin caller of the library."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+
+import cv2
+import numpy as np
+
+from .config import FollowerConfig
+
+
+def read_image(path: str | Path) -> np.ndarray:
+    """Read an image file as BGR uint8; a missing or unreadable file raises ValueError."""
+    p = Path(path)
+    if not p.is_file():
+        raise ValueError(f"{p}: no such image file")
+    # IMREAD_COLOR applies the EXIF orientation tag, so phone photos come out upright.
+    img = cv2.imdecode(np.fromfile(str(p), np.uint8), cv2.IMREAD_COLOR)
+    if img is None:
+        raise ValueError(f"{p}: not an image OpenCV can read (corrupt, or an unsupported format)")
+    return img
+
+
+def _param(text: str) -> tuple[str, object]:
+    if "=" not in text:
+        raise argparse.ArgumentTypeError(f"expected NAME=VALUE, got {text!r}")
+    name, raw = text.split("=", 1)
+    try:
+        value = json.loads(raw)
+    except json.JSONDecodeError:
+        value = raw
+    return name.strip(), value
+
+
+def config_from_args(args: argparse.Namespace, **extra: object) -> FollowerConfig:
+    values: dict[str, object] = dict(extra)
+    if getattr(args, "color", None):
+        values["target_color"] = args.color
+    if getattr(args, "flip", None):
+        values["image_flip"] = args.flip
+    values.update(dict(getattr(args, "param", None) or []))
+    return FollowerConfig.from_mapping(values)
+
+
+def cmd_detect(args: argparse.Namespace) -> int:
+    from .follower import Follower
+    from .overlay import overlay
+
+    frame = read_image(args.image)
+    step = Follower(config_from_args(args)).step(frame)
+    b = step.blob or step.candidate
+    result = {
+        "image": str(args.image),
+        "size": [int(frame.shape[1]), int(frame.shape[0])],
+        "target_color": args.color,
+        "reason": str(step.reason),
+        "area": step.area,
+        "centroid": [b.cx, b.cy] if b else None,
+        "bbox": list(b.bbox) if b else None,
+        "error_x": step.error_x,
+        "linear_x": step.command.linear_x,
+        "angular_z": step.command.angular_z,
+    }
+    if args.out:
+        if not cv2.imwrite(str(args.out), overlay(None, step)):
+            raise ValueError(f"{args.out}: could not write the debug image (unknown extension?)")
+        result["debug_image"] = str(args.out)
+    if args.json:
+        print(json.dumps(result))
+    else:
+        where = f"at ({b.cx}, {b.cy}) area {b.area:.0f} px" if b else "nothing"
+        print(f"{args.image}: {step.reason}: {args.color} {where}")
+        c = step.command
+        print(f"command: linear.x={c.linear_x:.3f} m/s angular.z={c.angular_z:.3f} rad/s"
+              + (f" (error_x {step.error_x:+d} px)" if step.error_x is not None else ""))
+        if args.out:
+            print(f"debug image: {args.out}")
+    return 0
+
+
+def cmd_bench(args: argparse.Namespace) -> int:
+    from . import bench
+
+    print(bench.report(bench.run(repeats=args.repeats)))
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="colorlab", description=__doc__)
+    sub = parser.add_subparsers(dest="command", required=True)
+
+    p = sub.add_parser("detect", help="what the follower sees in one image and what it would command")
+    p.add_argument("image")
+    p.add_argument("--color", default="red", help="preset name (hue is OpenCV's 0-179) or 'custom'")
+    p.add_argument("--flip", default="none", choices=["none", "horizontal", "vertical", "both"],
+                   help="photos are upright: 'none' (default); frames from the lecture's "
+                        "upside-down camera: 'both'")
+    p.add_argument("--param", "-p", action="append", type=_param, metavar="NAME=VALUE",
+                   help="any FollowerConfig field, e.g. -p min_area=1500")
+    p.add_argument("--out", help="write the debug image here (png/jpg)")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.set_defaults(func=cmd_detect)
+
+    p = sub.add_parser("bench", help="per-frame time of Follower.step vs the lecture's callback")
+    p.add_argument("--repeats", type=int, default=5)
+    p.set_defaults(func=cmd_bench)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        return int(args.func(args) or 0)
+    except ValueError as exc:
+        print(f"colorlab {args.command}: error: {exc}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,154 @@
+"""The follower: one camera frame in, one velocity command out, with the reason why.
+
+    frame -> flip -> (downscale) -> to_hsv -> color_mask -> clean_mask -> largest contour
+          -> moments -> steer / drive -> Step
+
+With the default FollowerConfig every decision equals the lecture's image_callback.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from enum import Enum
+
+import cv2
+import numpy as np
+
+from .blobs import Blob, clean_mask, largest_contour, measure
+from .checks import check_bgr
+from .color import color_mask, to_hsv
+from .config import FollowerConfig
+from .control import STOP, Command, drive, steer
+
+# cv2.flip codes. The lecture's camera is mounted upside down, so it turns frames by 180 degrees
+# (flip code -1, both axes) before anything else; 'none' is for a camera mounted upright.
+FLIP_CODES = {"horizontal": 1, "vertical": 0, "both": -1}
+
+
+class Reason(str, Enum):
+    """Why the follower commanded what it did."""
+
+    NO_TARGET = "no target"
+    TOO_SMALL = "too small"
+    NO_CENTROID = "no centroid"   # m00 == 0: a contour with no area
+    TRACKING = "tracking"
+    ARRIVED = "arrived"
+
+    def __str__(self) -> str:
+        return self.value
+
+
+@dataclass(frozen=True)
+class Step:
+    """What one frame produced: the command, the chosen blob (or None), the mask and why."""
+
+    command: Command
+    reason: Reason
+    blob: Blob | None
+    mask: np.ndarray = field(repr=False)
+    error_x: int | None
+    source: np.ndarray = field(repr=False)
+    """The frame as it arrived, before the flip."""
+    flip: str = "both"
+    candidate: Blob | None = None
+    """The largest blob even when it was rejected (too small), for the debug view."""
+    oriented: np.ndarray | None = field(default=None, repr=False, compare=False)
+
+    @property
+    def image(self) -> np.ndarray:
+        """The frame as processed (after the flip), full resolution: what the overlay draws on.
+
+        Computed on demand when the follower worked on a downscaled copy, so a node with nobody
+        watching the debug image never pays for a full-resolution flip.
+        """
+        if self.oriented is None:
+            object.__setattr__(self, "oriented", orient(self.source, self.flip))
+        return self.oriented
+
+    @property
+    def area(self) -> float:
+        b = self.blob or self.candidate
+        return b.area if b is not None else 0.0
+
+
+def orient(frame: np.ndarray, flip: str) -> np.ndarray:
+    """The frame turned the way the config says (a no-op view for 'none')."""
+    code = FLIP_CODES.get(flip)
+    return frame if code is None else cv2.flip(frame, code)
+
+
+class Follower:
+    """Turns frames into commands. Holds only the arrive/hysteresis state between frames.
+
+    >>> import numpy as np
+    >>> frame = np.zeros((480, 640, 3), np.uint8); frame[200:300, 100:200] = (0, 0, 255)
+    >>> step = Follower(FollowerConfig()).step(frame)   # red square, left of centre before the flip
+    >>> str(step.reason), step.command.angular_z < 0    # after the 180-degree flip it is on the right
+    ('tracking', True)
+    """
+
+    def __init__(self, config: FollowerConfig | None = None) -> None:
+        self._config = (config or FollowerConfig()).validate()
+        self._arrived = False
+
+    @property
+    def config(self) -> FollowerConfig:
+        return self._config
+
+    @config.setter
+    def config(self, value: FollowerConfig) -> None:
+        self._config = value.validate()
+
+    def reset(self) -> None:
+        self._arrived = False
+
+    def detect(self, frame_bgr: np.ndarray) -> tuple[np.ndarray | None, np.ndarray, np.ndarray | None, float]:
+        """(oriented full frame or None if not made, cleaned mask, largest contour or None, scale).
+
+        `scale` converts the mask's pixels back to the full frame's (1.0 at full resolution).
+        """
+        cfg = self._config
+        frame = check_bgr(frame_bgr)
+        image, work, scale = None, frame, 1.0
+        if cfg.process_scale < 1.0:
+            h, w = frame.shape[:2]
+            size = (max(1, round(w * cfg.process_scale)), max(1, round(h * cfg.process_scale)))
+            # Shrink before flipping: the flip is then 1/scale^2 cheaper and gives the same pixels.
+            # Nearest-neighbour sampling: the cheapest resize by far, and the mask is cleaned
+            # by morphology afterwards anyway, so averaging buys nothing measurable (colorlab bench).
+            work = cv2.resize(frame, size, interpolation=cv2.INTER_NEAREST)
+            scale = w / size[0]
+            work = orient(work, cfg.image_flip)
+        else:
+            image = work = orient(frame, cfg.image_flip)
+        kernel = cfg.kernel_size if scale == 1.0 else max(1, int(cfg.kernel_size / scale + 0.5))
+        mask = color_mask(to_hsv(work), cfg.hsv_ranges())
+        mask = clean_mask(mask, kernel, cfg.erode_iterations, cfg.dilate_iterations)
+        return image, mask, largest_contour(mask), scale
+
+    def step(self, frame_bgr: np.ndarray) -> Step:
+        """Process one BGR frame. Raises ValueError for a frame that is not HxWx3 uint8."""
+        cfg = self._config
+        image, mask, contour, scale = self.detect(frame_bgr)
+        width = frame_bgr.shape[1]
+
+        def stopped(reason: Reason, candidate: Blob | None = None) -> Step:
+            return Step(STOP, reason, None, mask, None, frame_bgr, cfg.image_flip, candidate, image)
+
+        if contour is None:
+            return stopped(Reason.NO_TARGET)
+        area = cv2.contourArea(contour) * scale * scale
+        blob = measure(contour)
+        if area < cfg.min_area:
+            return stopped(Reason.TOO_SMALL, blob.scaled(scale) if blob else None)
+        if blob is None:
+            return stopped(Reason.NO_CENTROID)
+        blob = blob.scaled(scale)
+        error_x = blob.cx - width // 2
+        angular = steer(error_x, cfg.angular_gain, cfg.image_center_tolerance,
+                        cfg.max_angular_speed, cfg.turn_sign)
+        linear = drive(area, cfg.stop_area, cfg.linear_speed, cfg.stop_hysteresis, self._arrived)
+        self._arrived = linear == 0.0
+        reason = Reason.ARRIVED if self._arrived else Reason.TRACKING
+        return Step(Command(linear, angular), reason, blob, mask, error_x, frame_bgr, cfg.image_flip,
+                    None, image)

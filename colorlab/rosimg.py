@@ -1,0 +1,143 @@
+"""sensor_msgs/Image fields <-> numpy arrays, without importing ROS.
+
+Works with anything that has encoding, height, width, step, data (and optionally is_bigendian):
+an rclpy message, a rosbags message or a SimpleNamespace. Honors `step`, since rows may be padded
+beyond width * channels, and the encoding: turtlebot3's camera.launch.py with format:=BGR888
+publishes `rgb8`, and reading that as BGR swaps red and blue.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import cv2
+import numpy as np
+
+from .checks import check_bgr
+
+# encoding -> (bytes per pixel, decoder to BGR from an (h, w, bytes-per-pixel) uint8 array)
+_CHANNELS = {
+    "bgr8": 3, "rgb8": 3, "bgra8": 4, "rgba8": 4, "mono8": 1, "8UC1": 1, "8UC3": 3,
+    "mono16": 2, "16UC1": 2,
+    # ROS's yuv422 is UYVY byte order (U0 Y0 V0 Y1); yuv422_yuy2 / yuyv is Y0 U0 Y1 V0.
+    "yuv422": 2, "uyvy": 2, "yuv422_yuy2": 2, "yuyv": 2,
+}
+ENCODINGS = tuple(_CHANNELS)
+MAX_PIXELS = 40_000_000
+"""Frames larger than this (about 7300 x 5500) are rejected as malformed rather than decoded."""
+
+
+def _field(msg: Any, name: str) -> Any:
+    if not hasattr(msg, name):
+        raise ValueError(f"image message has no field {name!r}")
+    return getattr(msg, name)
+
+
+def image_from_msg(msg: Any) -> np.ndarray:
+    """Decode an Image message to a BGR uint8 array of shape (height, width, 3).
+
+    Raises ValueError naming the problem: unknown encoding, zero size, step too small, data
+    shorter than step * height, or a frame larger than MAX_PIXELS.
+    """
+    enc = str(_field(msg, "encoding"))
+    h, w, step = (int(_field(msg, n)) for n in ("height", "width", "step"))
+    if enc not in _CHANNELS:
+        raise ValueError(f"unsupported image encoding {enc!r}; supported: {', '.join(ENCODINGS)}")
+    if h <= 0 or w <= 0:
+        raise ValueError(f"image has zero size ({w}x{h})")
+    if h * w > MAX_PIXELS:
+        raise ValueError(f"image of {w}x{h} is larger than {MAX_PIXELS} pixels; refusing it")
+    bpp = _CHANNELS[enc]
+    if enc in ("yuv422", "uyvy", "yuv422_yuy2", "yuyv") and w % 2:
+        raise ValueError(f"{enc} needs an even width, got {w}")
+    if step < w * bpp:
+        raise ValueError(f"step {step} is less than width*bytes_per_pixel = {w}*{bpp} for {enc}")
+    data = _field(msg, "data")
+    buf = np.frombuffer(memoryview(data).cast("B") if not isinstance(data, np.ndarray)
+                        else np.ascontiguousarray(data, np.uint8).reshape(-1), np.uint8)
+    if buf.size < step * h:
+        raise ValueError(
+            f"image data is {buf.size} bytes, expected step*height = {step}*{h} = {step * h}"
+        )
+    rows = buf[: step * h].reshape(h, step)[:, : w * bpp]
+    px = rows.reshape(h, w, bpp)
+    if enc in ("bgr8", "8UC3"):
+        return px.copy()
+    if enc == "rgb8":
+        return cv2.cvtColor(np.ascontiguousarray(px), cv2.COLOR_RGB2BGR)
+    if enc == "bgra8":
+        return cv2.cvtColor(np.ascontiguousarray(px), cv2.COLOR_BGRA2BGR)
+    if enc == "rgba8":
+        return cv2.cvtColor(np.ascontiguousarray(px), cv2.COLOR_RGBA2BGR)
+    if enc in ("mono8", "8UC1"):
+        return cv2.cvtColor(np.ascontiguousarray(px[:, :, 0]), cv2.COLOR_GRAY2BGR)
+    if enc in ("mono16", "16UC1"):
+        big = bool(getattr(msg, "is_bigendian", 0))
+        mono = np.ascontiguousarray(px).view(">u2" if big else "<u2")[:, :, 0]
+        return cv2.cvtColor((mono >> 8).astype(np.uint8), cv2.COLOR_GRAY2BGR)
+    code = cv2.COLOR_YUV2BGR_UYVY if enc in ("yuv422", "uyvy") else cv2.COLOR_YUV2BGR_YUY2
+    return cv2.cvtColor(np.ascontiguousarray(px), code)
+
+
+def _bgr_to_yuv422(bgr: np.ndarray, uyvy: bool) -> np.ndarray:
+    """BT.601 limited-range YUV 4:2:2, the inverse of OpenCV's YUV2BGR_UYVY/YUY2."""
+    if bgr.shape[1] % 2:
+        raise ValueError(f"YUV 4:2:2 needs an even width, got {bgr.shape[1]}")
+    b, g, r = (bgr[:, :, i].astype(np.float64) for i in range(3))
+    y = 16 + 0.257 * r + 0.504 * g + 0.098 * b
+    u = 128 - 0.148 * r - 0.291 * g + 0.439 * b
+    v = 128 + 0.439 * r - 0.368 * g - 0.071 * b
+    u2 = (u[:, 0::2] + u[:, 1::2]) / 2
+    v2 = (v[:, 0::2] + v[:, 1::2]) / 2
+    out = np.empty((bgr.shape[0], bgr.shape[1], 2), np.float64)
+    y_i, c_i = (1, 0) if uyvy else (0, 1)
+    out[:, :, y_i] = y
+    out[:, 0::2, c_i] = u2
+    out[:, 1::2, c_i] = v2
+    return np.clip(np.rint(out), 0, 255).astype(np.uint8)
+
+
+def image_to_msg_fields(img: np.ndarray, encoding: str = "bgr8", padding: int = 0) -> dict[str, Any]:
+    """The fields of an Image message holding `img` (BGR, or 2-D for mono encodings).
+
+    `padding` extra bytes end every row (step = width*bpp + padding), as some drivers do.
+    Assign the result with `for k, v in fields.items(): setattr(msg, k, v)`.
+    """
+    if encoding not in _CHANNELS:
+        raise ValueError(f"unsupported image encoding {encoding!r}; supported: {', '.join(ENCODINGS)}")
+    if padding < 0:
+        raise ValueError(f"padding must be >= 0, got {padding}")
+    mono = encoding in ("mono8", "8UC1", "mono16", "16UC1")
+    if mono and isinstance(img, np.ndarray) and img.ndim == 2:
+        if img.dtype != np.uint8 or img.size == 0:
+            raise ValueError(f"{encoding}: expected a non-empty 2-D uint8 image, got dtype {img.dtype}")
+        gray = img
+    else:
+        bgr = check_bgr(img, "img")
+        gray = cv2.cvtColor(bgr, cv2.COLOR_BGR2GRAY) if mono else None
+    if encoding in ("mono8", "8UC1"):
+        px = gray[:, :, None]
+    elif encoding in ("mono16", "16UC1"):
+        px = (gray.astype("<u2") * 257).view(np.uint8).reshape(gray.shape[0], gray.shape[1], 2)
+    elif encoding in ("bgr8", "8UC3"):
+        px = bgr
+    elif encoding == "rgb8":
+        px = cv2.cvtColor(bgr, cv2.COLOR_BGR2RGB)
+    elif encoding == "bgra8":
+        px = cv2.cvtColor(bgr, cv2.COLOR_BGR2BGRA)
+    elif encoding == "rgba8":
+        px = cv2.cvtColor(bgr, cv2.COLOR_BGR2RGBA)
+    else:
+        px = _bgr_to_yuv422(bgr, uyvy=encoding in ("yuv422", "uyvy"))
+    h, w = px.shape[:2]
+    row = px.reshape(h, -1)
+    if padding:
+        row = np.hstack([row, np.zeros((h, padding), np.uint8)])
+    return {
+        "height": h,
+        "width": w,
+        "encoding": encoding,
+        "is_bigendian": 0,
+        "step": int(row.shape[1]),
+        "data": np.ascontiguousarray(row).tobytes(),
+    }

@@ -1,0 +1,575 @@
+"""A synthetic camera: what a Raspberry Pi Camera v2 on a TurtleBot3 Burger sees, with exact truth.
+
+A small ray caster in numpy. The world is ROS-style: x forward, y left, z up, metres; bearings
+are degrees counter-clockwise from the camera's heading (positive = left of centre). Every render
+returns, per object, the visible mask, bbox, centroid, pixel area, distance and bearing, so
+detectors can be scored exactly. Same scene and seed -> identical bytes.
+
+>>> r = render(ball_scene("red", distance_m=1.0, bearing_deg=0.0))
+>>> r.image.shape, r.target.area > 0, abs(r.target.centroid[0] - 320) < 3
+((480, 640, 3), True, True)
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, replace
+from functools import lru_cache
+
+import cv2
+import numpy as np
+
+SHAPES = ("ball", "cube", "cylinder", "cone")
+FLOORS = ("wood", "carpet", "tiles", "concrete")
+
+# Hue (OpenCV 0-179) of the paint used for each preset color: the middle of the preset's band
+# (red sits on 0, where its two bands meet). test_scene checks each lies in its preset only.
+OBJECT_HUES = {"red": 0, "orange": 15, "yellow": 27, "green": 62, "blue": 112, "purple": 150}
+
+
+def paint(color: str | tuple[int, int, int], saturation: int = 215, value: int = 225) -> np.ndarray:
+    """BGR albedo (0-1 floats) for a preset color name or an explicit BGR triple."""
+    if isinstance(color, str):
+        if color not in OBJECT_HUES:
+            raise ValueError(f"unknown color {color!r}; scene colors: {', '.join(OBJECT_HUES)}")
+        hsv = np.array([[[OBJECT_HUES[color], saturation, value]]], np.uint8)
+        bgr = cv2.cvtColor(hsv, cv2.COLOR_HSV2BGR)[0, 0]
+    else:
+        bgr = np.array(color, np.float64)
+        if bgr.shape != (3,) or bgr.min() < 0 or bgr.max() > 255:
+            raise ValueError(f"color must be a preset name or a BGR triple in 0-255, got {color!r}")
+    return bgr.astype(np.float32) / 255.0
+
+
+@dataclass(frozen=True)
+class Camera:
+    """Pinhole camera on the robot. Pi Camera v2: 62.2 x 48.8 degrees, f ~ 530 px at 640x480.
+
+    `upside_down` renders what the lecture's robot sends: its camera is mounted rotated by 180
+    degrees, which is why the node flips every frame (image_flip 'both').
+    """
+
+    width: int = 640
+    height: int = 480
+    hfov_deg: float = 62.2
+    mount_height_m: float = 0.12
+    tilt_deg: float = 8.0
+    """Downward pitch of the optical axis."""
+    upside_down: bool = False
+
+    def __post_init__(self) -> None:
+        if not (16 <= self.width <= 4096 and 16 <= self.height <= 4096):
+            raise ValueError(f"camera size {self.width}x{self.height} outside 16-4096 px")
+        if not 10 <= self.hfov_deg <= 170:
+            raise ValueError(f"hfov_deg={self.hfov_deg} outside 10-170")
+        if not 0.01 <= self.mount_height_m <= 3:
+            raise ValueError(f"mount_height_m={self.mount_height_m} outside 0.01-3")
+        if not -60 <= self.tilt_deg <= 60:
+            raise ValueError(f"tilt_deg={self.tilt_deg} outside -60..60")
+
+    @property
+    def focal_px(self) -> float:
+        return (self.width / 2) / math.tan(math.radians(self.hfov_deg) / 2)
+
+    def project(self, x: float, y: float, z: float) -> tuple[float, float] | None:
+        """Pixel (u, v) of a point in the camera's own frame (x forward, y left, z up from the
+        lens), upright image; None behind the camera."""
+        t = math.radians(self.tilt_deg)
+        fwd = x * math.cos(t) - z * math.sin(t)
+        up = x * math.sin(t) + z * math.cos(t)
+        if fwd <= 1e-6:
+            return None
+        f = self.focal_px
+        return self.width / 2 - f * y / fwd, self.height / 2 - f * up / fwd
+
+
+@lru_cache(maxsize=16)
+def _rays(cam: Camera) -> np.ndarray:
+    """Unit ray directions, (H*W, 3), in the camera's level frame (x forward, y left, z up)."""
+    f = cam.focal_px
+    u = (np.arange(cam.width, dtype=np.float32) + 0.5 - cam.width / 2) / f
+    v = (np.arange(cam.height, dtype=np.float32) + 0.5 - cam.height / 2) / f
+    uu, vv = np.meshgrid(u, v)
+    t = math.radians(cam.tilt_deg)
+    # camera looks along +x, tilted down by t: forward/up components mix through the tilt
+    # pitch down by t: the optical axis becomes (cos t, 0, -sin t), image-up (sin t, 0, cos t)
+    fwd = np.cos(t) - vv * np.sin(t)
+    up = -np.sin(t) - vv * np.cos(t)
+    d = np.stack([fwd, -uu, up], axis=-1).reshape(-1, 3).astype(np.float32)
+    d /= np.linalg.norm(d, axis=1, keepdims=True)
+    d.setflags(write=False)
+    return d
+
+
+@dataclass(frozen=True)
+class Obj:
+    """An object on the floor at world (x, y). `size` is the radius (ball, cylinder, cone base) or
+    half the side (cube). `role` says what it is for: target, distractor, occluder or clutter."""
+
+    shape: str = "ball"
+    color: str | tuple[int, int, int] = "red"
+    x: float = 1.0
+    y: float = 0.0
+    size: float = 0.05
+    height: float | None = None
+    """Cylinder/cone height; default 2 * size."""
+    z: float = 0.0
+    """Height of the object's bottom above the floor."""
+    yaw_deg: float = 0.0
+    role: str = "target"
+    shininess: float = 40.0
+
+    def __post_init__(self) -> None:
+        if self.shape not in SHAPES:
+            raise ValueError(f"unknown shape {self.shape!r}; shapes: {', '.join(SHAPES)}")
+        if not 0.005 <= self.size <= 2.0:
+            raise ValueError(f"size={self.size} m outside 0.005-2.0")
+        if self.role not in ("target", "distractor", "occluder", "clutter"):
+            raise ValueError(f"role={self.role!r}: one of target, distractor, occluder, clutter")
+        paint(self.color)
+
+    @property
+    def h(self) -> float:
+        if self.shape == "ball":
+            return 2 * self.size
+        if self.shape == "cube":
+            return 2 * self.size
+        return self.height if self.height is not None else 2 * self.size
+
+    @property
+    def center(self) -> np.ndarray:
+        return np.array([self.x, self.y, self.z + self.h / 2], np.float32)
+
+    @property
+    def bound_radius(self) -> float:
+        if self.shape == "ball":
+            return self.size
+        if self.shape == "cube":
+            return self.size * math.sqrt(3)
+        return math.hypot(self.size, self.h / 2)
+
+
+@dataclass(frozen=True)
+class Lighting:
+    """Ambient + one directional light with shading, shadows and specular highlights; then the
+    camera's white balance and exposure. `sun_azimuth_deg` is measured like bearings."""
+
+    ambient: float = 0.45
+    sun: float = 0.65
+    sun_azimuth_deg: float = 35.0
+    sun_elevation_deg: float = 50.0
+    specular: float = 0.35
+    shadows: bool = True
+    white_balance: float = 0.0
+    """-1 cool (blue cast) ... 0 neutral ... +1 warm (orange cast)."""
+    exposure: float = 1.0
+
+    def __post_init__(self) -> None:
+        for name, lo, hi in (("ambient", 0, 2), ("sun", 0, 3), ("specular", 0, 3),
+                             ("white_balance", -1, 1), ("exposure", 0.05, 5),
+                             ("sun_elevation_deg", 1, 90)):
+            v = getattr(self, name)
+            if not lo <= v <= hi:
+                raise ValueError(f"Lighting.{name}={v} outside {lo}-{hi}")
+
+    @property
+    def direction(self) -> np.ndarray:
+        """Unit vector toward the light."""
+        a, e = math.radians(self.sun_azimuth_deg), math.radians(self.sun_elevation_deg)
+        return np.array([math.cos(e) * math.cos(a), math.cos(e) * math.sin(a), math.sin(e)],
+                        np.float32)
+
+
+@dataclass(frozen=True)
+class Scene:
+    """Objects, floor, room, light and camera effects. The camera sits at (cam_x, cam_y) looking
+    along cam_yaw_deg; `render` adds the camera's mount height."""
+
+    objects: tuple[Obj, ...] = ()
+    cam_x: float = 0.0
+    cam_y: float = 0.0
+    cam_yaw_deg: float = 0.0
+    floor: str = "wood"
+    room_m: float = 3.0
+    """Walls stand at +-room_m from the origin in x and y."""
+    wall_bgr: tuple[int, int, int] = (200, 205, 210)
+    lighting: Lighting = field(default_factory=Lighting)
+    noise: float = 2.0
+    """Sensor noise, standard deviation in 0-255 levels."""
+    blur: float = 0.0
+    """Gaussian blur sigma in pixels (defocus, motion)."""
+    jpeg_quality: int | None = None
+    seed: int = 0
+
+    def __post_init__(self) -> None:
+        if self.floor not in FLOORS:
+            raise ValueError(f"unknown floor {self.floor!r}; floors: {', '.join(FLOORS)}")
+        if not 0 <= self.noise <= 50 or not 0 <= self.blur <= 20:
+            raise ValueError(f"noise={self.noise} (0-50) or blur={self.blur} (0-20) out of range")
+        if self.jpeg_quality is not None and not 1 <= self.jpeg_quality <= 100:
+            raise ValueError(f"jpeg_quality={self.jpeg_quality} outside 1-100")
+        object.__setattr__(self, "objects", tuple(self.objects))
+
+    def with_objects(self, *objs: Obj) -> Scene:
+        return replace(self, objects=self.objects + tuple(objs))
+
+
+@dataclass(frozen=True)
+class ObjectTruth:
+    """Exact ground truth for one object in one render (pixel measures of its visible part)."""
+
+    index: int
+    role: str
+    color: str | tuple[int, int, int]
+    shape: str
+    mask: np.ndarray = field(repr=False)
+    area: int
+    bbox: tuple[int, int, int, int] | None
+    centroid: tuple[float, float] | None
+    distance_m: float
+    """Horizontal distance from the camera to the object's centre."""
+    bearing_deg: float
+    """Angle of the object's centre, counter-clockwise from the camera heading (left positive)."""
+    cut_by_edge: bool
+
+    def as_dict(self) -> dict:
+        return {
+            "role": self.role, "color": self.color if isinstance(self.color, str) else list(self.color),
+            "shape": self.shape, "area": self.area,
+            "bbox": list(self.bbox) if self.bbox else None,
+            "centroid": [round(c, 2) for c in self.centroid] if self.centroid else None,
+            "distance_m": round(self.distance_m, 4), "bearing_deg": round(self.bearing_deg, 3),
+            "cut_by_edge": self.cut_by_edge,
+        }
+
+
+@dataclass(frozen=True)
+class Render:
+    image: np.ndarray = field(repr=False)
+    """BGR uint8, as the camera delivers it (upside down if the camera is)."""
+    objects: tuple[ObjectTruth, ...]
+    camera: Camera
+
+    @property
+    def target(self) -> ObjectTruth | None:
+        """The first object with role 'target', or None."""
+        return next((o for o in self.objects if o.role == "target"), None)
+
+
+# --- intersections: rays (o, d) with o of shape (3,) or (N, 3) and d (N, 3) unit vectors;
+# each returns (t, normal) with t = inf where the ray misses -----------------------------------
+
+def _dot(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    return np.einsum("ij,ij->i", np.broadcast_to(a, b.shape), b)
+
+
+def _hit_sphere(o, d, obj: Obj):
+    c, r = obj.center, obj.size
+    oc = np.broadcast_to(o - c, d.shape)
+    b = _dot(oc, d)
+    disc = b * b - (_dot(oc, oc) - r * r)
+    s = np.sqrt(np.maximum(disc, 0))
+    t0, t1 = -b - s, -b + s
+    tt = np.where(t0 > 1e-4, t0, t1)
+    t = np.where((disc >= 0) & (tt > 1e-4), tt, np.inf).astype(np.float32)
+    n = (oc + d * np.where(np.isfinite(t), t, 0)[:, None]) / r
+    return t, n
+
+
+def _hit_box(o, d, obj: Obj):
+    a = math.radians(obj.yaw_deg)
+    ca, sa = math.cos(a), math.sin(a)
+    rot = np.array([[ca, sa, 0], [-sa, ca, 0], [0, 0, 1]], np.float32)   # world -> box
+    lo = np.broadcast_to((o - obj.center) @ rot.T, d.shape)
+    ld = d @ rot.T
+    half = obj.size
+    with np.errstate(divide="ignore", invalid="ignore"):
+        inv = 1.0 / ld
+        t1 = (-half - lo) * inv
+        t2 = (half - lo) * inv
+    tmin = np.nanmax(np.minimum(t1, t2), axis=1)
+    tmax = np.nanmin(np.maximum(t1, t2), axis=1)
+    ok = (tmax >= tmin) & (tmax > 1e-4)
+    tt = np.where(tmin > 1e-4, tmin, tmax)
+    t = np.where(ok, tt, np.inf).astype(np.float32)
+    p = lo + ld * np.where(ok, tt, 0)[:, None]
+    rows = np.arange(p.shape[0])
+    axis = np.argmax(np.abs(p), axis=1)
+    nl = np.zeros_like(p)
+    nl[rows, axis] = np.sign(p[rows, axis])
+    return t, nl @ rot
+
+
+def _hit_cylinder(o, d, obj: Obj):
+    r, z0, z1 = obj.size, obj.z, obj.z + obj.h
+    ob = np.broadcast_to(o, d.shape)
+    px, py, oz = ob[:, 0] - obj.x, ob[:, 1] - obj.y, ob[:, 2]
+    dx, dy, dz = d[:, 0], d[:, 1], d[:, 2]
+    a = dx * dx + dy * dy
+    b = px * dx + py * dy
+    disc = b * b - a * (px * px + py * py - r * r)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ts = (-b - np.sqrt(np.maximum(disc, 0))) / a
+        zs = oz + ts * dz
+        side = (disc >= 0) & (a > 1e-9) & (ts > 1e-4) & (zs >= z0) & (zs <= z1)
+        t = np.where(side, ts, np.inf).astype(np.float32)
+        normal = np.zeros_like(d)
+        normal[:, 0] = np.where(side, (px + ts * dx) / r, 0)
+        normal[:, 1] = np.where(side, (py + ts * dy) / r, 0)
+        tc = (z1 - oz) / dz
+        xc, yc = px + tc * dx, py + tc * dy
+        cap = (tc > 1e-4) & (xc * xc + yc * yc <= r * r) & (tc < t)
+    t[cap] = tc[cap]
+    normal[cap] = (0, 0, 1)
+    return t, normal
+
+
+def _hit_cone(o, d, obj: Obj):
+    h, r = obj.h, obj.size
+    k2 = (r / h) ** 2
+    ob = np.broadcast_to(o, d.shape)
+    px, py, pz = ob[:, 0] - obj.x, ob[:, 1] - obj.y, ob[:, 2] - (obj.z + h)   # apex at 0
+    dx, dy, dz = d[:, 0], d[:, 1], d[:, 2]
+    a = dx * dx + dy * dy - k2 * dz * dz
+    b = px * dx + py * dy - k2 * pz * dz
+    c = px * px + py * py - k2 * pz * pz
+    disc = b * b - a * c
+    s = np.sqrt(np.maximum(disc, 0))
+    t = np.full(d.shape[0], np.inf, np.float32)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        for tc in ((-b - s) / a, (-b + s) / a):
+            z = pz + tc * dz
+            ok = (disc >= 0) & (np.abs(a) > 1e-9) & (tc > 1e-4) & (z <= 0) & (z >= -h) & (tc < t)
+            t[ok] = tc[ok]
+    tt = np.where(np.isfinite(t), t, 0)
+    n = np.stack([px + tt * dx, py + tt * dy, -k2 * (pz + tt * dz)], axis=1)
+    n /= np.linalg.norm(n, axis=1, keepdims=True) + 1e-12
+    return t, n
+
+
+_HIT = {"ball": _hit_sphere, "cube": _hit_box, "cylinder": _hit_cylinder, "cone": _hit_cone}
+
+
+def _intersect(obj: Obj, o: np.ndarray, d: np.ndarray):
+    return _HIT[obj.shape](o, d, obj)
+
+
+# --- textures ---------------------------------------------------------------------------------
+
+TILE_M = 1.0
+TEX = 256
+
+
+@lru_cache(maxsize=8)
+def _floor_texture(kind: str) -> np.ndarray:
+    """A (TEX, TEX, 3) float32 BGR 0-1 tile covering TILE_M x TILE_M metres; fixed per kind."""
+    rng = np.random.default_rng(FLOORS.index(kind) + 101)
+    yy, xx = np.mgrid[0:TEX, 0:TEX].astype(np.float32) / TEX
+    fine = rng.normal(0, 1, (TEX, TEX)).astype(np.float32)
+    fine = cv2.GaussianBlur(fine, (0, 0), 1.2)
+    if kind == "wood":
+        plank = np.floor(yy * 6)
+        shade = 0.9 + 0.1 * np.sin(plank * 2.7) + 0.04 * np.sin(xx * 60 + plank * 5) + 0.05 * fine
+        base = np.array([95, 130, 160], np.float32) / 255          # beige-brown, low saturation
+        tex = base * shade[..., None]
+        tex[(yy * 6 % 1) < 0.015] *= 0.6                               # gaps between planks
+    elif kind == "carpet":
+        base = np.array([120, 110, 100], np.float32) / 255
+        tex = base * (0.9 + 0.12 * fine)[..., None]
+    elif kind == "tiles":
+        base = np.array([200, 200, 195], np.float32) / 255
+        tex = np.broadcast_to(base * (0.97 + 0.03 * fine)[..., None], (TEX, TEX, 3)).copy()
+        grout = ((xx * 4 % 1) < 0.02) | ((yy * 4 % 1) < 0.02)
+        tex[grout] = np.array([120, 125, 125], np.float32) / 255
+    else:
+        base = np.array([150, 150, 150], np.float32) / 255
+        tex = base * (0.85 + 0.15 * fine)[..., None]
+    return np.clip(tex, 0, 1).astype(np.float32)
+
+
+def _white_balance(wb: float) -> np.ndarray:
+    """Per-channel gains (B, G, R) for a white-balance cast: warm boosts red, cool boosts blue."""
+    return np.array([1 - 0.25 * wb, 1.0, 1 + 0.25 * wb], np.float32)
+
+
+# --- the renderer -------------------------------------------------------------------------------
+
+@lru_cache(maxsize=16)
+def _camera_cache(cam: Camera) -> dict[str, np.ndarray]:
+    """Per-camera constants: rays, and where each downward ray meets the floor (camera frame)."""
+    d = _rays(cam)
+    floor_idx = np.flatnonzero(d[:, 2] < -1e-6)
+    t_floor = np.full(d.shape[0], np.inf, np.float32)
+    t_floor[floor_idx] = -cam.mount_height_m / d[floor_idx, 2]
+    out = {
+        "d": d,
+        "t_floor": t_floor,
+        "floor_idx": floor_idx,
+        "floor_x": d[floor_idx, 0] * t_floor[floor_idx],
+        "floor_y": d[floor_idx, 1] * t_floor[floor_idx],
+    }
+    for v in out.values():
+        v.setflags(write=False)
+    return out
+
+
+def _to_camera(obj: Obj, scene: Scene, cam: Camera) -> Obj:
+    """The object expressed in the camera's level frame (origin at the lens, x along the heading)."""
+    a = math.radians(scene.cam_yaw_deg)
+    dx, dy = obj.x - scene.cam_x, obj.y - scene.cam_y
+    return replace(obj, x=dx * math.cos(a) + dy * math.sin(a), y=-dx * math.sin(a) + dy * math.cos(a),
+                   z=obj.z - cam.mount_height_m, yaw_deg=obj.yaw_deg - scene.cam_yaw_deg)
+
+
+def render(scene: Scene, camera: Camera | None = None) -> Render:
+    """Render the scene as the camera sees it, with exact per-object ground truth.
+
+    The world is moved into the camera's frame (not the rays into the world), so the rays and
+    their floor hits are computed once per camera and reused by every frame of a simulation.
+    """
+    cam = camera or Camera()
+    h, w = cam.height, cam.width
+    cc = _camera_cache(cam)
+    d, n_rays = cc["d"], cc["d"].shape[0]
+    origin = np.zeros(3, np.float32)
+    light = scene.lighting
+    yaw = math.radians(scene.cam_yaw_deg)
+    cos_y, sin_y = math.cos(yaw), math.sin(yaw)
+    lw = light.direction
+    ldir = np.array([lw[0] * cos_y + lw[1] * sin_y, -lw[0] * sin_y + lw[1] * cos_y, lw[2]], np.float32)
+
+    # surfaces: 0 floor, 1-4 the walls x=+R, x=-R, y=+R, y=-R, 5+i object i
+    t = cc["t_floor"].copy()
+    code = np.zeros(n_rays, np.int16)
+    wall_normals = []
+    R = scene.room_m
+    for k, (nx, ny) in enumerate(((-1, 0), (1, 0), (0, -1), (0, 1))):
+        # inward normal (nx, ny) of the wall at n.p = -R (world), in the camera frame
+        ncx, ncy = nx * cos_y + ny * sin_y, -nx * sin_y + ny * cos_y
+        offset = -R - (nx * scene.cam_x + ny * scene.cam_y)
+        denom = d[:, 0] * ncx + d[:, 1] * ncy
+        with np.errstate(divide="ignore", invalid="ignore"):
+            tp = offset / denom
+        hit = (denom < -1e-6) & (tp > 1e-4) & (tp < t)
+        t[hit] = tp[hit]
+        code[hit] = 1 + k
+        wall_normals.append((ncx, ncy, 0.0))
+    table_n = np.array([(0.0, 0.0, 1.0), *wall_normals], np.float32)
+    wall = np.array(scene.wall_bgr, np.float32) / 255
+    table_albedo = np.array([(0, 0, 0), wall, wall, wall, wall], np.float32)
+
+    objs = [_to_camera(o, scene, cam) for o in scene.objects]
+    obj_hits = []
+    for i, obj in enumerate(objs):
+        oc = obj.center
+        dist = float(np.linalg.norm(oc))
+        rad = obj.bound_radius * 1.02
+        idx = (np.arange(n_rays) if dist <= rad else
+               np.flatnonzero(d @ (oc / dist) >= math.cos(math.asin(rad / dist))))
+        if idx.size == 0:
+            continue
+        ti, ni = _intersect(obj, origin, d[idx])
+        closer = ti < t[idx]
+        t[idx[closer]] = ti[closer]
+        code[idx[closer]] = 5 + i
+        obj_hits.append((i, idx[closer], ni[closer]))
+
+    # diffuse term for floor and walls from a table; objects fill in their own below
+    # walls also get light bounced off the floor and ceiling, or a room reads as a grey sky
+    table_nl = np.clip(table_n @ ldir, 0, None)
+    table_nl[1:] = 0.35 + 0.5 * table_nl[1:]
+    ndotl = table_nl[np.minimum(code, 4)]
+    albedo = table_albedo[np.minimum(code, 4)]
+    hit_z = d[:, 2] * np.where(np.isfinite(t), t, 0) + cam.mount_height_m
+    albedo[(code >= 1) & (code <= 4) & (hit_z < 0.08)] *= 0.45       # dark skirting board
+
+    # floor texture, looked up in world coordinates
+    fi = cc["floor_idx"]
+    on_floor = code[fi] == 0
+    fidx = fi[on_floor]
+    fxc, fyc = cc["floor_x"][on_floor], cc["floor_y"][on_floor]
+    wx = scene.cam_x + fxc * cos_y - fyc * sin_y
+    wy = scene.cam_y + fxc * sin_y + fyc * cos_y
+    tex = _floor_texture(scene.floor).reshape(-1, 3)
+    tu = (wx * (TEX / TILE_M)).astype(np.int64) % TEX
+    tv = (wy * (TEX / TILE_M)).astype(np.int64) % TEX
+    albedo[fidx] = np.take(tex, tv * TEX + tu, axis=0)
+
+    lit = np.ones(n_rays, np.float32)
+    if light.shadows and objs and ldir[2] > 0:
+        # Floor points whose ray toward the light passes an object are in its shadow. The
+        # object's shadow falls around its centre projected down the light: test only there.
+        for obj in objs:
+            c = obj.center
+            fall = (c[2] + cam.mount_height_m) / ldir[2]
+            sx, sy = c[0] - ldir[0] * fall, c[1] - ldir[1] * fall
+            reach = obj.bound_radius * 1.02 / ldir[2]
+            near = np.flatnonzero((np.abs(fxc - sx) <= reach) & (np.abs(fyc - sy) <= reach))
+            if near.size == 0:
+                continue
+            starts = np.stack([fxc[near], fyc[near],
+                               np.full(near.size, -cam.mount_height_m + 1e-3, np.float32)], axis=1)
+            ts, _ = _intersect(obj, starts, np.broadcast_to(ldir, starts.shape))
+            lit[fidx[near[np.isfinite(ts)]]] = 0.0
+
+    color = albedo * (light.ambient + light.sun * ndotl * lit)[:, None]
+    for i, idx, ni in obj_hits:
+        obj = objs[i]
+        nl = np.clip(ni @ ldir, 0, None)
+        c = paint(obj.color)[None, :] * (light.ambient + light.sun * nl)[:, None]
+        if light.specular > 0:
+            refl = 2 * nl[:, None] * ni - ldir
+            rv = np.clip(-np.einsum("ij,ij->i", refl, d[idx]), 0, None)
+            c = c + (light.specular * light.sun * rv ** obj.shininess * (nl > 0))[:, None]
+        color[idx] = c
+    color *= _white_balance(light.white_balance) * (light.exposure * 255)
+
+    img = color.reshape(h, w, 3)
+    rng = np.random.default_rng(scene.seed)
+    if scene.blur > 0:
+        img = cv2.GaussianBlur(img, (0, 0), scene.blur)
+    if scene.noise > 0:
+        img = img + rng.standard_normal(img.shape, dtype=np.float32) * np.float32(scene.noise)
+    img = np.clip(img + 0.5, 0, 255).astype(np.uint8)
+    if scene.jpeg_quality is not None:
+        _, buf = cv2.imencode(".jpg", img, [cv2.IMWRITE_JPEG_QUALITY, int(scene.jpeg_quality)])
+        img = cv2.imdecode(buf, cv2.IMREAD_COLOR)
+
+    code_img = code.reshape(h, w)
+    if cam.upside_down:
+        img = cv2.flip(img, -1)
+        code_img = code_img[::-1, ::-1]
+    truths = tuple(_truth(i, obj, code_img, scene, cam) for i, obj in enumerate(scene.objects))
+    return Render(np.ascontiguousarray(img), truths, cam)
+
+
+def _truth(i: int, obj: Obj, code_img: np.ndarray, scene: Scene, cam: Camera) -> ObjectTruth:
+    mask = code_img == 5 + i
+    area = int(mask.sum())
+    bbox = centroid = None
+    cut = False
+    if area:
+        ys, xs = np.nonzero(mask)
+        x0, x1, y0, y1 = int(xs.min()), int(xs.max()), int(ys.min()), int(ys.max())
+        bbox = (x0, y0, x1 - x0 + 1, y1 - y0 + 1)
+        centroid = (float(xs.mean()), float(ys.mean()))
+        cut = x0 == 0 or y0 == 0 or x1 == cam.width - 1 or y1 == cam.height - 1
+    dx, dy = obj.x - scene.cam_x, obj.y - scene.cam_y
+    bearing = math.degrees(math.atan2(dy, dx)) - scene.cam_yaw_deg
+    bearing = (bearing + 180) % 360 - 180
+    return ObjectTruth(i, obj.role, obj.color, obj.shape, mask.astype(np.uint8) * 255, area, bbox,
+                       centroid, math.hypot(dx, dy), bearing, cut)
+
+
+def place(distance_m: float, bearing_deg: float, cam_x: float = 0.0, cam_y: float = 0.0,
+          cam_yaw_deg: float = 0.0) -> tuple[float, float]:
+    """World (x, y) of a point `distance_m` from the camera at `bearing_deg` (left positive)."""
+    a = math.radians(cam_yaw_deg + bearing_deg)
+    return cam_x + distance_m * math.cos(a), cam_y + distance_m * math.sin(a)
+
+
+def ball_scene(color: str = "red", distance_m: float = 1.0, bearing_deg: float = 0.0,
+               radius: float = 0.05, shape: str = "ball", **scene_kw) -> Scene:
+    """One target at a distance and bearing from a camera at the origin."""
+    x, y = place(distance_m, bearing_deg)
+    return Scene(objects=(Obj(shape, color, x, y, radius),), **scene_kw)
