@@ -53,7 +53,7 @@ class Camera:
     height: int = 480
     hfov_deg: float = 62.2
     mount_height_m: float = 0.12
-    tilt_deg: float = 8.0
+    tilt_deg: float = 10.0
     """Downward pitch of the optical axis."""
     upside_down: bool = False
 
@@ -154,7 +154,7 @@ class Lighting:
     """Ambient + one directional light with shading, shadows and specular highlights; then the
     camera's white balance and exposure. `sun_azimuth_deg` is measured like bearings."""
 
-    ambient: float = 0.45
+    ambient: float = 0.5
     sun: float = 0.65
     sun_azimuth_deg: float = 35.0
     sun_elevation_deg: float = 50.0

@@ -1,0 +1,134 @@
+import math
+from dataclasses import replace
+
+import cv2
+import numpy as np
+import pytest
+
+from colorlab import PRESETS, color_mask, largest_blob, to_hsv
+from colorlab.scene import (
+    OBJECT_HUES,
+    Camera,
+    Lighting,
+    Obj,
+    Scene,
+    ball_scene,
+    paint,
+    place,
+    render,
+)
+
+
+@pytest.mark.parametrize("color", list(OBJECT_HUES))
+def test_paint_hue_is_in_its_preset_only(color):
+    bgr = (paint(color) * 255).round().astype(np.uint8).reshape(1, 1, 3)
+    hits = [c for c in PRESETS if color_mask(to_hsv(bgr), c)[0, 0]]
+    assert hits == [color]
+
+
+@pytest.mark.parametrize("color", list(OBJECT_HUES))
+@pytest.mark.parametrize("shape", ["ball", "cube", "cylinder", "cone"])
+def test_ground_truth_matches_what_the_detector_finds(color, shape):
+    r = render(ball_scene(color, 0.8, 12.0, radius=0.06, shape=shape, noise=1.0))
+    truth = r.target
+    blob = largest_blob(color_mask(to_hsv(r.image), color))
+    assert blob is not None
+    assert blob.area == pytest.approx(truth.area, rel=0.06)
+    assert abs(blob.cx - truth.centroid[0]) <= 1.5 and abs(blob.cy - truth.centroid[1]) <= 1.5
+    x, y, w, h = truth.bbox
+    assert x <= blob.cx < x + w and y <= blob.cy < y + h
+
+
+def test_same_seed_same_bytes_other_seed_differs():
+    s = ball_scene("blue", 1.2, -10, noise=4, blur=0.8, jpeg_quality=80, seed=7)
+    a, b = render(s), render(s)
+    assert a.image.tobytes() == b.image.tobytes()
+    assert render(replace(s, seed=8)).image.tobytes() != a.image.tobytes()
+
+
+def test_area_falls_off_as_inverse_square_of_distance():
+    distances = [0.4, 0.6, 0.8, 1.0, 1.3, 1.6, 2.0]
+    k = [render(ball_scene("red", d, 0.0, noise=0)).target.area * d * d for d in distances]
+    assert max(k) / min(k) < 1.08
+    # and matches the pinhole estimate pi * (f r / d)^2 to within 10 %
+    f = Camera().focal_px
+    assert np.median(k) == pytest.approx(math.pi * (f * 0.05) ** 2, rel=0.1)
+
+
+def test_bearing_left_is_left_of_centre_and_truth_is_reported():
+    left = render(ball_scene("green", 1.0, 20.0)).target
+    right = render(ball_scene("green", 1.0, -20.0)).target
+    assert left.centroid[0] < 320 < right.centroid[0]
+    assert left.bearing_deg == pytest.approx(20.0) and left.distance_m == pytest.approx(1.0)
+    # pinhole: u = cx - f tan(bearing)
+    assert left.centroid[0] == pytest.approx(320 - Camera().focal_px * math.tan(math.radians(20)), abs=4)
+
+
+def test_camera_pose_moves_the_view():
+    s = ball_scene("red", 1.0, 0.0)
+    turned = render(replace(s, cam_yaw_deg=15)).target     # camera turned left: ball to the right
+    assert turned.centroid[0] > 330 and turned.bearing_deg == pytest.approx(-15)
+
+
+def test_upside_down_camera_is_the_upright_view_turned_180():
+    s = ball_scene("yellow", 0.9, 10.0, noise=0)
+    up = render(s)
+    down = render(s, Camera(upside_down=True))
+    assert np.array_equal(cv2.flip(down.image, -1), up.image)
+    assert np.array_equal(down.target.mask[::-1, ::-1], up.target.mask)
+
+
+def test_occlusion_and_frame_edge():
+    s = ball_scene("red", 1.0, 0.0, radius=0.08)
+    full = render(s).target.area
+    x, y = place(0.6, 2.0)
+    occluded = render(s.with_objects(Obj("cube", (120, 120, 120), x, y, 0.05, role="occluder")))
+    assert 0 < occluded.target.area < 0.8 * full
+    edge = render(ball_scene("red", 0.7, 29.0, radius=0.08)).target
+    assert edge.cut_by_edge and edge.bbox[0] == 0
+    assert not render(s).target.cut_by_edge
+
+
+def test_specular_highlight_washes_out_saturation():
+    s = ball_scene("blue", 0.6, 0.0, radius=0.1, noise=0,
+                   lighting=Lighting(specular=1.5, sun_azimuth_deg=180, sun_elevation_deg=30))
+    def washed_out(scene):
+        r = render(scene)
+        sat = to_hsv(r.image)[r.target.mask > 0][:, 1]
+        return (sat < 100).mean()      # below every preset's saturation floor
+
+    assert washed_out(s) > 0.003
+    assert washed_out(replace(s, lighting=replace(s.lighting, specular=0.0))) == 0
+
+
+def test_shadow_darkens_the_floor_under_the_light():
+    lighting = Lighting(sun_azimuth_deg=180, sun_elevation_deg=45)   # light behind the ball
+    s = ball_scene("red", 1.0, 0.0, radius=0.08, noise=0, lighting=lighting)
+    with_shadow = render(s).image.astype(int)
+    without = render(replace(s, lighting=replace(lighting, shadows=False))).image.astype(int)
+    darker = (without - with_shadow).sum(axis=2) > 30
+    assert darker.sum() > 300
+
+
+def test_white_balance_and_exposure():
+    s = ball_scene("red", 1.0, 0.0, noise=0)
+    warm = render(replace(s, lighting=Lighting(white_balance=1.0))).image
+    cool = render(replace(s, lighting=Lighting(white_balance=-1.0))).image
+    assert warm[..., 2].mean() > cool[..., 2].mean() and warm[..., 0].mean() < cool[..., 0].mean()
+    dark = render(replace(s, lighting=Lighting(exposure=0.5))).image
+    assert dark.mean() < 0.6 * render(s).image.mean()
+
+
+@pytest.mark.parametrize("bad", [
+    lambda: Obj(shape="pyramid"), lambda: Obj(color="pink"), lambda: Obj(size=0),
+    lambda: Scene(floor="lava"), lambda: Lighting(exposure=0), lambda: Camera(width=5),
+    lambda: Obj(role="friend"),
+])
+def test_bad_scene_parameters_raise(bad):
+    with pytest.raises(ValueError):
+        bad()
+
+
+def test_negative_scene_has_no_target():
+    r = render(Scene(objects=(Obj("cube", "blue", 1.0, 0.3, 0.05, role="clutter"),)))
+    assert r.target is None and r.objects[0].area > 0
