@@ -6,24 +6,10 @@ import argparse
 import json
 import sys
 from collections.abc import Sequence
-from pathlib import Path
 
 import cv2
-import numpy as np
 
 from .config import FollowerConfig
-
-
-def read_image(path: str | Path) -> np.ndarray:
-    """Read an image file as BGR uint8; a missing or unreadable file raises ValueError."""
-    p = Path(path)
-    if not p.is_file():
-        raise ValueError(f"{p}: no such image file")
-    # IMREAD_COLOR applies the EXIF orientation tag, so phone photos come out upright.
-    img = cv2.imdecode(np.fromfile(str(p), np.uint8), cv2.IMREAD_COLOR)
-    if img is None:
-        raise ValueError(f"{p}: not an image OpenCV can read (corrupt, or an unsupported format)")
-    return img
 
 
 def _param(text: str) -> tuple[str, object]:
@@ -48,6 +34,7 @@ def config_from_args(args: argparse.Namespace, **extra: object) -> FollowerConfi
 
 
 def cmd_detect(args: argparse.Namespace) -> int:
+    from .data import read_image
     from .follower import Follower
     from .overlay import overlay
 
@@ -90,6 +77,26 @@ def cmd_bench(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_evaluate(args: argparse.Namespace) -> int:
+    from .data import load_samples
+    from .evaluate import evaluate, format_table, summarize
+
+    samples = load_samples(color=args.color, tags=args.tag, source=args.source)
+    if not samples:
+        raise ValueError("no samples match those filters")
+    cfg = FollowerConfig.from_mapping(dict(args.param or []))
+    outcomes = evaluate(samples, cfg)
+    for by in args.by:
+        print(format_table(summarize(outcomes, by), f"by {by} ({len(samples)} samples)"))
+        print()
+    if args.misses:
+        for o in outcomes:
+            if (o.negative and o.found) or (not o.negative and not o.hit):
+                what = "negative, found something" if o.negative else "target missed"
+                print(f"miss: {o.name} ({o.color}, {what})")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="colorlab", description=__doc__)
     sub = parser.add_subparsers(dest="command", required=True)
@@ -106,6 +113,16 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=cmd_detect)
 
+    p = sub.add_parser("evaluate", help="hit rate, centroid error, IoU and false positives on sample_images")
+    p.add_argument("--color", action="append", help="only samples of this target color (repeatable)")
+    p.add_argument("--tag", action="append", help="only samples with this tag (repeatable: all must match)")
+    p.add_argument("--source", choices=["synthetic", "real"])
+    p.add_argument("--by", action="append", choices=["color", "tag", "source"],
+                   help="group rows by (repeatable; default color)")
+    p.add_argument("--param", "-p", action="append", type=_param, metavar="NAME=VALUE")
+    p.add_argument("--misses", action="store_true", help="list the samples it got wrong")
+    p.set_defaults(func=cmd_evaluate)
+
     p = sub.add_parser("bench", help="per-frame time of Follower.step vs the lecture's callback")
     p.add_argument("--repeats", type=int, default=5)
     p.set_defaults(func=cmd_bench)
@@ -114,6 +131,8 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: Sequence[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
+    if getattr(args, "by", 0) is None:
+        args.by = ["color"]
     try:
         return int(args.func(args) or 0)
     except ValueError as exc:

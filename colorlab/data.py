@@ -120,9 +120,10 @@ class Sample:
 
     @property
     def targets(self) -> list[dict[str, Any]]:
-        """Annotated objects of the target color (what a follower of that color should find)."""
+        """Visible annotated objects of the target color (what a follower of it should find)."""
         return [o for o in self.annotation["objects"]
-                if o.get("color") == self.target_color and o.get("role", "target") == "target"]
+                if o.get("color") == self.target_color and o.get("role", "target") == "target"
+                and o.get("bbox")]
 
     @property
     def mask(self) -> np.ndarray | None:

@@ -36,13 +36,16 @@ def ball(color: str, d: float, b: float, r: float = 0.05, role: str = "target", 
     return Obj(shape, color, x, y, r, role=role, **kw)
 
 
-def clutter(seed: int, n: int, avoid: str) -> tuple[Obj, ...]:
-    """n colored boxes and cylinders around the room, none of the target's color."""
+def clutter(seed: int, n: int, avoid: str, clear_of: float | None = None) -> tuple[Obj, ...]:
+    """n colored boxes and cylinders around the room, none of the target's color, and none
+    within 8 degrees of bearing `clear_of` (so the target stays in sight)."""
     rng = np.random.default_rng(seed)
     colors = [c for c in ("red", "green", "blue", "yellow", "orange", "purple") if c != avoid]
     out = []
-    for _ in range(n):
+    while len(out) < n:
         d, b = float(rng.uniform(0.9, 2.6)), float(rng.uniform(-30, 30))
+        if clear_of is not None and abs(b - clear_of) < 8:
+            continue
         shape = str(rng.choice(["cube", "cylinder"]))
         out.append(ball(str(rng.choice(colors)), d, b, float(rng.uniform(0.03, 0.08)),
                         role="clutter", shape=shape, yaw_deg=float(rng.uniform(0, 90))))
@@ -90,7 +93,8 @@ def sample_set() -> list[dict]:
             lighting=Lighting(sun=1.0, ambient=0.3, sun_azimuth_deg=200, sun_elevation_deg=30)))
     for i, c in enumerate(["red", "green", "blue", "yellow"]):
         add(f"clutter_{c}", ["clutter"], c,
-            Scene((ball(c, 1.0 + 0.2 * i, 10 - 7 * i), *clutter(50 + i, 6, avoid=c)), floor=floors[i]))
+            Scene((ball(c, 1.0 + 0.2 * i, 10 - 7 * i), *clutter(50 + i, 6, avoid=c, clear_of=10 - 7 * i)),
+                  floor=floors[i]))
     for i, c in enumerate(["red", "blue", "yellow"]):
         add(f"distractor_same_{c}", ["distractor", "same-color"], c,
             Scene((ball(c, 0.9, -8.0 + 4 * i, 0.06), ball(c, 1.8, 18.0 - 6 * i, 0.04, role="distractor"))))

@@ -1,0 +1,53 @@
+import json
+
+import pytest
+
+from colorlab import FollowerConfig
+from colorlab.cli import main
+from colorlab.data import load_samples
+from colorlab.evaluate import evaluate, format_table, score_sample, summarize
+
+
+def test_default_presets_on_the_synthetic_set():
+    outcomes = evaluate(load_samples(source="synthetic"))
+    rows = {r.group: r for r in summarize(outcomes, "tag")}
+    assert rows["basic"].hit_rate == 1.0
+    assert rows["bearing"].hit_rate == 1.0 and rows["glare"].hit_rate == 1.0
+    assert rows["basic"].iou > 0.75 and rows["basic"].centroid_error < 2.0
+    # the lecture's V >= 80 floor loses the ball in dim light: a fact the lessons show
+    assert rows["dim"].hit_rate == 0.0
+    assert rows["all"].hit_rate > 0.85
+    by_color = {r.group: r for r in summarize(outcomes, "color")}
+    assert set(by_color) >= {"red", "green", "blue", "yellow", "orange", "purple", "all"}
+
+
+def test_a_miss_and_a_false_positive_are_counted():
+    s = next(x for x in load_samples() if x.name == "distance_200cm")
+    o = score_sample(s, FollowerConfig())
+    assert not o.negative and not o.found and not o.hit        # 2 m: below min_area
+    assert score_sample(s, FollowerConfig(min_area=300)).hit
+    neg = next(x for x in load_samples() if x.name == "negative_warm_wood")
+    assert score_sample(neg, FollowerConfig()).negative and score_sample(neg, FollowerConfig()).found
+
+
+def test_table_and_cli(capsys):
+    rows = summarize(evaluate(load_samples(color="green")), "color")
+    text = format_table(rows)
+    assert "green" in text and "hit" in text
+    assert main(["evaluate", "--color", "green", "--by", "source"]) == 0
+    out = capsys.readouterr().out
+    assert "synthetic" in out and "100%" in out
+    with pytest.raises(ValueError):
+        summarize([], "shape")
+
+
+def test_detect_cli_json(capsys, tmp_path):
+    s = load_samples(tags="basic", color="blue")[0]
+    out_png = tmp_path / "dbg.png"
+    assert main(["detect", str(s.path), "--color", "blue", "--json", "--out", str(out_png)]) == 0
+    result = json.loads(capsys.readouterr().out)
+    x, y, w, h = s.targets[0]["bbox"]
+    assert result["reason"] == "tracking" and x <= result["centroid"][0] < x + w
+    assert out_png.stat().st_size > 1000
+    assert main(["detect", str(tmp_path / "none.png")]) == 2
+    assert "no such image" in capsys.readouterr().err
