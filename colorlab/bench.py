@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable, Sequence
+from dataclasses import replace
 
 import cv2
 import numpy as np
@@ -62,9 +63,37 @@ def same_choice(frames: Sequence[np.ndarray], a: Follower, b: Follower, tol_px: 
     return agree / len(frames)
 
 
-def run(frames: Sequence[np.ndarray] | None = None, repeats: int = 5) -> dict[str, float]:
+def sample_frames() -> list[np.ndarray]:
+    """The synthetic sample images at 640x480, or generated frames if sample_images/ is absent."""
+    try:
+        from .data import load_samples
+
+        frames = [s.image for s in load_samples(source="synthetic")]
+    except ValueError:
+        frames = []
+    return [f for f in frames if f.shape[:2] == (480, 640)] or bench_frames()
+
+
+def render_fps(size: tuple[int, int], n: int = 10) -> float:
+    """Frames per second of colorlab.scene for a ball and three clutter objects."""
+    from .scene import Camera, Obj, ball_scene, place, render
+
+    scene = ball_scene("red", 1.0, 10.0).with_objects(
+        Obj("cube", "blue", *place(1.5, -12), 0.06, role="clutter"),
+        Obj("cylinder", "green", *place(0.9, -20), 0.04, role="clutter"),
+        Obj("cone", "yellow", *place(1.3, 22), 0.06, role="clutter"))
+    cam = Camera(size[1], size[0])
+    render(scene, cam)
+    t0 = time.perf_counter()
+    for i in range(n):
+        render(replace(scene, seed=i), cam)
+    return n / (time.perf_counter() - t0)
+
+
+def run(frames: Sequence[np.ndarray] | None = None, repeats: int = 5,
+        scene: bool = True) -> dict[str, float]:
     """Time the lecture, the follower at full and half scale, and cvtColor alone; return numbers."""
-    frames = list(frames) if frames is not None else bench_frames()
+    frames = list(frames) if frames is not None else sample_frames()
     full = Follower(FollowerConfig())
     half = Follower(FollowerConfig(process_scale=0.5))
     lecture_ms = time_per_frame(lambda f: lecture_callback(f), frames, repeats)
@@ -80,6 +109,8 @@ def run(frames: Sequence[np.ndarray] | None = None, repeats: int = 5) -> dict[st
         "step_vs_lecture": step_ms / lecture_ms,
         "half_vs_lecture": half_ms / lecture_ms,
         "half_same_choice": same_choice(frames, full, half),
+        **({"render_fps_320": render_fps((240, 320)), "render_fps_640": render_fps((480, 640))}
+           if scene else {}),
     }
 
 
@@ -94,4 +125,6 @@ def report(r: dict[str, float]) -> str:
         f"  cv2.cvtColor alone (the floor)   {r['cvtcolor_ms']:7.3f} ms   "
         f"{r['cvtcolor_ms'] / r['lecture_ms']:.2f} x lecture",
         f"  same target at scale .5: {r['half_same_choice'] * 100:.0f}% of frames",
+        *([f"scene renderer: {r['render_fps_320']:.0f} frames/s at 320x240, "
+           f"{r['render_fps_640']:.0f} frames/s at 640x480"] if "render_fps_320" in r else []),
     ])

@@ -413,6 +413,17 @@ def _camera_cache(cam: Camera) -> dict[str, np.ndarray]:
     return out
 
 
+_NOISE_PAD = 61
+
+
+@lru_cache(maxsize=4)
+def _noise_bank(h: int, w: int) -> np.ndarray:
+    bank = np.random.default_rng(12345).standard_normal((h + _NOISE_PAD, w + _NOISE_PAD, 3),
+                                                        dtype=np.float32)
+    bank.setflags(write=False)
+    return bank
+
+
 def _to_camera(obj: Obj, scene: Scene, cam: Camera) -> Obj:
     """The object expressed in the camera's level frame (origin at the lens, x along the heading)."""
     a = math.radians(scene.cam_yaw_deg)
@@ -529,7 +540,11 @@ def render(scene: Scene, camera: Camera | None = None) -> Render:
     if scene.blur > 0:
         img = cv2.GaussianBlur(img, (0, 0), scene.blur)
     if scene.noise > 0:
-        img = img + rng.standard_normal(img.shape, dtype=np.float32) * np.float32(scene.noise)
+        # A random window of a fixed bank of Gaussian noise: the same statistics as fresh
+        # noise per frame, at a fraction of the cost (the simulator renders thousands).
+        bank = _noise_bank(h, w)
+        oy, ox = (int(v) for v in rng.integers(0, _NOISE_PAD, 2))
+        img = img + bank[oy:oy + h, ox:ox + w] * np.float32(scene.noise)
     img = np.clip(img + 0.5, 0, 255).astype(np.uint8)
     if scene.jpeg_quality is not None:
         _, buf = cv2.imencode(".jpg", img, [cv2.IMWRITE_JPEG_QUALITY, int(scene.jpeg_quality)])
@@ -544,20 +559,20 @@ def render(scene: Scene, camera: Camera | None = None) -> Render:
 
 
 def _truth(i: int, obj: Obj, code_img: np.ndarray, scene: Scene, cam: Camera) -> ObjectTruth:
-    mask = code_img == 5 + i
-    area = int(mask.sum())
+    mask = (code_img == 5 + i).astype(np.uint8)
+    area = int(cv2.countNonZero(mask))
     bbox = centroid = None
     cut = False
     if area:
-        ys, xs = np.nonzero(mask)
-        x0, x1, y0, y1 = int(xs.min()), int(xs.max()), int(ys.min()), int(ys.max())
-        bbox = (x0, y0, x1 - x0 + 1, y1 - y0 + 1)
-        centroid = (float(xs.mean()), float(ys.mean()))
-        cut = x0 == 0 or y0 == 0 or x1 == cam.width - 1 or y1 == cam.height - 1
+        x0, y0, bw, bh = (int(v) for v in cv2.boundingRect(mask))
+        bbox = (x0, y0, bw, bh)
+        m = cv2.moments(mask, binaryImage=True)
+        centroid = (m["m10"] / m["m00"], m["m01"] / m["m00"])
+        cut = x0 == 0 or y0 == 0 or x0 + bw == cam.width or y0 + bh == cam.height
     dx, dy = obj.x - scene.cam_x, obj.y - scene.cam_y
     bearing = math.degrees(math.atan2(dy, dx)) - scene.cam_yaw_deg
     bearing = (bearing + 180) % 360 - 180
-    return ObjectTruth(i, obj.role, obj.color, obj.shape, mask.astype(np.uint8) * 255, area, bbox,
+    return ObjectTruth(i, obj.role, obj.color, obj.shape, mask * 255, area, bbox,
                        centroid, math.hypot(dx, dy), bearing, cut)
 
 
