@@ -96,10 +96,19 @@ def run(frames: Sequence[np.ndarray] | None = None, repeats: int = 5,
     frames = list(frames) if frames is not None else sample_frames()
     full = Follower(FollowerConfig())
     half = Follower(FollowerConfig(process_scale=0.5))
-    lecture_ms = time_per_frame(lambda f: lecture_callback(f), frames, repeats)
-    step_ms = time_per_frame(full.step, frames, repeats)
-    half_ms = time_per_frame(half.step, frames, repeats)
-    floor_ms = time_per_frame(lambda f: cv2.cvtColor(f, cv2.COLOR_BGR2HSV), frames, repeats)
+    fns = {
+        "lecture": lambda f: lecture_callback(f),
+        "step": full.step,
+        "half": half.step,
+        "floor": lambda f: cv2.cvtColor(f, cv2.COLOR_BGR2HSV),
+    }
+    # Interleaved: each repeat times every function once, so a slow spell of the machine
+    # lands on all of them alike and the ratios stay fair.
+    runs: dict[str, list[float]] = {k: [] for k in fns}
+    for _ in range(repeats):
+        for k, fn in fns.items():
+            runs[k].append(time_per_frame(fn, frames, 1))
+    lecture_ms, step_ms, half_ms, floor_ms = (float(np.median(runs[k])) for k in fns)
     return {
         "frames": len(frames),
         "lecture_ms": lecture_ms,
@@ -128,3 +137,20 @@ def report(r: dict[str, float]) -> str:
         *([f"scene renderer: {r['render_fps_320']:.0f} frames/s at 320x240, "
            f"{r['render_fps_640']:.0f} frames/s at 640x480"] if "render_fps_320" in r else []),
     ])
+
+
+def sim_speed(duration_s: float = 30.0) -> list[tuple[str, float, float]]:
+    """(setting, wall seconds, simulated seconds per wall second) for a full-length run."""
+    from .scene import Camera
+    from .sim import Burger, Scenario, simulate
+
+    out = []
+    for label, cam, scale in (("640x480, rendered at 320x240 (default)", Camera(upside_down=True), 0.5),
+                              ("640x480, rendered at full size", Camera(upside_down=True), 1.0),
+                              ("320x240 camera", Camera(320, 240, upside_down=True), 1.0)):
+        t0 = time.perf_counter()
+        r = simulate(scenario=Scenario(), duration_s=duration_s, robot=Burger(camera=cam),
+                     render_scale=scale, stop_when_settled=False)
+        wall = time.perf_counter() - t0
+        out.append((label, wall, r.metrics.duration_s / wall))
+    return out

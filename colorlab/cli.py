@@ -74,6 +74,10 @@ def cmd_bench(args: argparse.Namespace) -> int:
     from . import bench
 
     print(bench.report(bench.run(repeats=args.repeats)))
+    if args.sim:
+        print("simulator, a 30 s scenario (red ball 1.5 m at 20 degrees), run to the end:")
+        for label, wall, ratio in bench.sim_speed():
+            print(f"  {label:<40} {wall:5.1f} s wall   {ratio:4.1f} x real time")
     return 0
 
 
@@ -94,6 +98,41 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
             if (o.negative and o.found) or (not o.negative and not o.hit):
                 what = "negative, found something" if o.negative else "target missed"
                 print(f"miss: {o.name} ({o.color}, {what})")
+    return 0
+
+
+def cmd_sim(args: argparse.Namespace) -> int:
+    from .sim import Scenario, simulate
+
+    scenario = Scenario(target_color=args.color, distance_m=args.distance, bearing_deg=args.bearing,
+                        radius_m=args.radius)
+    values = dict(args.param or [])
+    if args.gain is not None:
+        values["angular_gain"] = args.gain
+    if args.speed is not None:
+        values["linear_speed"] = args.speed
+    if args.stop_area is not None:
+        values["stop_area"] = args.stop_area
+    cfg = FollowerConfig.from_mapping({"target_color": args.color, **values})
+    want_frames = bool(args.out and args.out.endswith((".html", ".gif")))
+    result = simulate(cfg, scenario, duration_s=args.duration, seed=args.seed,
+                      latency_s=args.latency, keep_frames=6 if want_frames else 0)
+    for k, v in result.metrics.as_dict().items():
+        print(f"{k:>18}: {v if not isinstance(v, float) else round(v, 3)}")
+    if args.out:
+        from . import plots
+
+        if args.out.endswith(".html"):
+            html = plots.animation_html(result)
+            with open(args.out, "w") as fh:
+                fh.write(f"<!doctype html><meta charset='utf-8'><title>colorlab sim</title>{html}")
+        elif args.out.endswith(".gif"):
+            plots.animate(result).save(args.out, writer="pillow", fps=10)
+        elif args.out.endswith(".png"):
+            plots.summary_figure(result).savefig(args.out, dpi=90)
+        else:
+            raise ValueError(f"--out {args.out}: use .html (animation), .gif or .png (path plot)")
+        print(f"wrote {args.out}")
     return 0
 
 
@@ -123,8 +162,24 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--misses", action="store_true", help="list the samples it got wrong")
     p.set_defaults(func=cmd_evaluate)
 
+    p = sub.add_parser("sim", help="run the follower in the closed-loop simulator and print the metrics")
+    p.add_argument("--color", default="red")
+    p.add_argument("--distance", type=float, default=1.5, help="metres from the camera")
+    p.add_argument("--bearing", type=float, default=20.0, help="degrees, left positive")
+    p.add_argument("--radius", type=float, default=0.05, help="ball radius, m")
+    p.add_argument("--gain", type=float, help="angular_gain")
+    p.add_argument("--speed", type=float, help="linear_speed")
+    p.add_argument("--stop-area", type=int, dest="stop_area")
+    p.add_argument("--latency", type=float, default=0.15, help="capture-to-command latency, s")
+    p.add_argument("--duration", type=float, default=30.0)
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--param", "-p", action="append", type=_param, metavar="NAME=VALUE")
+    p.add_argument("--out", help="run.html (animation), run.gif or run.png (path plot)")
+    p.set_defaults(func=cmd_sim)
+
     p = sub.add_parser("bench", help="per-frame time of Follower.step vs the lecture's callback")
     p.add_argument("--repeats", type=int, default=5)
+    p.add_argument("--sim", action="store_true", help="also time 30 s simulator runs")
     p.set_defaults(func=cmd_bench)
     return parser
 

@@ -1,0 +1,147 @@
+"""Pictures of simulator runs and sweeps. Imports matplotlib only when called."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+import numpy as np
+
+from .sim import SimResult
+
+
+def _plt():
+    # headless (tests, CI) matplotlib falls back to Agg by itself; in JupyterLab it draws inline
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def plot_path(result: SimResult, ax=None):
+    """Top-down view: the robot's path, its heading every second, the target and where it stopped."""
+    plt = _plt()
+    if ax is None:
+        _, ax = plt.subplots(figsize=(5, 5))
+    p = result.path
+    # forward (x) points up the page and left (+y) to the left: plot (y, x) on an inverted x axis
+    ax.plot(p[:, 2], p[:, 1], "-", color="0.3", label="robot path")
+    step = max(1, int(len(p) / max(1.0, p[-1, 0])))
+    for _t, x, y, th in p[::step]:
+        ax.arrow(y, x, 0.05 * math.sin(th), 0.05 * math.cos(th), head_width=0.02, color="0.5")
+    targets = np.array([f.target_xy for f in result.log if not math.isnan(f.target_xy[0])])
+    color = result.scenario.target_color
+    if len(targets):
+        ax.plot(targets[:, 1], targets[:, 0], ":", color=color)
+        ax.add_patch(_circle(plt, targets[-1][1], targets[-1][0], result.scenario.radius_m, color))
+    ax.plot(p[-1, 2], p[-1, 1], "s", color="k", label="end")
+    ax.set_xlabel("y (m, left is +)")
+    ax.set_ylabel("x (m, forward)")
+    ax.invert_xaxis()                       # so left of the robot is left on the page
+    ax.set_aspect("equal", adjustable="datalim")
+    m = result.metrics
+    ax.set_title(f"stopped {m.stopped}, collided {m.collided}, final {m.final_distance_m:.2f} m")
+    ax.legend(loc="lower right", fontsize="small")
+    return ax
+
+
+def _circle(plt, x, y, r, color):
+    return plt.Circle((x, y), r, color=color, alpha=0.8)
+
+
+def plot_signals(result: SimResult, axes=None):
+    """error_x, angular.z and linear.x (commanded and actual) and the target's area against time."""
+    plt = _plt()
+    if axes is None:
+        _, axes = plt.subplots(3, 1, figsize=(7, 6), sharex=True)
+    frames = [f for f in result.log if f.reason != "frame timeout"]
+    t = np.array([f.t for f in frames])
+    err = np.array([np.nan if f.error_x is None else f.error_x for f in frames], float)
+    tol = result.config.image_center_tolerance
+    axes[0].plot(t, err, ".", ms=3)
+    axes[0].axhspan(-tol, tol, color="0.9", label="deadband")
+    axes[0].set_ylabel("error_x (px)")
+    axes[0].legend(loc="upper right", fontsize="small")
+    axes[1].plot(t, [f.command.angular_z for f in frames], label="angular.z commanded")
+    axes[1].plot(t, [f.velocity[1] for f in frames], "--", label="actual")
+    axes[1].plot(t, [f.command.linear_x for f in frames], label="linear.x commanded")
+    axes[1].plot(t, [f.velocity[0] for f in frames], "--", label="actual")
+    axes[1].set_ylabel("command")
+    axes[1].legend(loc="upper right", fontsize="x-small", ncol=2)
+    axes[2].plot(t, [f.area for f in frames])
+    axes[2].axhline(result.config.stop_area, color="r", ls=":", label="stop_area")
+    axes[2].axhline(result.config.min_area, color="0.5", ls=":", label="min_area")
+    axes[2].set_ylabel("area (px)")
+    axes[2].set_xlabel("time (s)")
+    axes[2].legend(loc="upper left", fontsize="small")
+    return axes
+
+
+def summary_figure(result: SimResult):
+    """The top-down path beside the signals, in one figure (for slides and `colorlab sim --out`)."""
+    plt = _plt()
+    fig = plt.figure(figsize=(11, 5))
+    grid = fig.add_gridspec(3, 2, width_ratios=[1, 1.4])
+    plot_path(result, fig.add_subplot(grid[:, 0]))
+    first = fig.add_subplot(grid[0, 1])
+    plot_signals(result, [first, fig.add_subplot(grid[1, 1], sharex=first),
+                          fig.add_subplot(grid[2, 1], sharex=first)])
+    fig.tight_layout()
+    return fig
+
+
+def animate(result: SimResult, fps: float = 10.0):
+    """A matplotlib animation: the camera's debug view beside the top-down view, frame by frame.
+
+    Needs a run made with keep_frames. Show it inline with `animation_html(result)`, or save it
+    with `anim.save("run.gif", writer="pillow")`.
+    """
+    plt = _plt()
+    from matplotlib.animation import FuncAnimation
+
+    frames = [f for f in result.log if f.image is not None]
+    if not frames:
+        raise ValueError("this run kept no frames: simulate(..., keep_frames=3) keeps every 3rd")
+    fig, (ax_cam, ax_top) = plt.subplots(1, 2, figsize=(9, 3.6))
+    im = ax_cam.imshow(frames[0].image[:, :, ::-1])        # BGR -> RGB for matplotlib
+    ax_cam.set_axis_off()
+    p = result.path
+    ax_top.plot(p[:, 2], p[:, 1], color="0.8")
+    dot, = ax_top.plot([], [], "o", color="k")
+    tgt, = ax_top.plot([], [], "o", color=result.scenario.target_color, ms=8)
+    ax_top.invert_xaxis()
+    ax_top.set_aspect("equal", adjustable="datalim")
+    ax_top.set_xlabel("y (m)")
+    ax_top.set_ylabel("x (m)")
+    title = ax_cam.set_title("")
+
+    def update(i):
+        f = frames[i]
+        im.set_data(f.image[:, :, ::-1])
+        dot.set_data([f.pose[1]], [f.pose[0]])
+        tgt.set_data([f.target_xy[1]], [f.target_xy[0]])
+        title.set_text(f"t={f.t:.1f}s  {f.reason}  v={f.command.linear_x:.2f} w={f.command.angular_z:+.2f}")
+        return im, dot, tgt, title
+
+    anim = FuncAnimation(fig, update, frames=len(frames), interval=1000 / fps, blit=False)
+    plt.close(fig)
+    return anim
+
+
+def animation_html(result: SimResult, fps: float = 10.0) -> str:
+    """The animation as self-contained HTML/JS (plays inline in JupyterLab, no ffmpeg needed)."""
+    return animate(result, fps).to_jshtml(fps=fps, default_mode="once")
+
+
+def plot_sweep(rows: Sequence[Mapping[str, Any]], x: str, y: str = "final_distance_m", ax=None):
+    """One metric of a sweep against one parameter."""
+    plt = _plt()
+    if ax is None:
+        _, ax = plt.subplots(figsize=(5, 3.2))
+    xs = [r[x] for r in rows]
+    ys = [np.nan if r[y] is None else float(r[y]) for r in rows]
+    ax.plot(xs, ys, "o-")
+    ax.set_xlabel(x)
+    ax.set_ylabel(y)
+    ax.grid(True, alpha=0.3)
+    return ax
