@@ -158,11 +158,59 @@ class FollowerConfig:
                 raise ValueError(f"custom_hsv_lower/custom_hsv_upper: {exc}") from None
         return self
 
+    def to_params_yaml(self, node_name: str = "color_follower_node") -> str:
+        """This config as a ROS 2 parameters file (what `--params-file` and the launch file read).
+
+        >>> print(FollowerConfig().to_params_yaml().splitlines()[3])
+            image_topic: "/camera/image_raw"
+        """
+        lines = [f"{node_name}:", "  ros__parameters:"]
+        for p in self.params():
+            value = getattr(self, p.name)
+            note = " (read at start)" if p.name in READ_ONLY else ""
+            lines.append(f"    # {p.description}{note}; allowed: {p.allowed()}")
+            lines.append(f"    {p.name}: {_yaml_value(value)}")
+        return "\n".join(lines) + "\n"
+
     def hsv_ranges(self) -> tuple[HSVRange, ...]:
         """The HSV ranges this config follows."""
         if self.target_color == "custom":
             return (HSVRange(self.custom_hsv_lower, self.custom_hsv_upper),)
         return resolve(self.target_color)
+
+
+READ_ONLY = ("image_topic", "cmd_vel_topic")
+"""Parameters the node reads once at start (changing a topic means restarting the node)."""
+
+
+def launch_overrides(values: Mapping[str, str]) -> dict[str, Any]:
+    """Typed parameters from launch-argument text; empty text means 'not given' (keep the yaml).
+
+    >>> launch_overrides({"stop_area": "12000", "target_color": "blue", "linear_speed": ""})
+    {'stop_area': 12000, 'target_color': 'blue'}
+    """
+    cast = {"str": str, "int": int, "float": float}
+    out: dict[str, Any] = {}
+    for name, text in values.items():
+        if text == "":
+            continue
+        spec = FollowerConfig.spec(name)
+        try:
+            out[name] = cast[spec.kind](text)
+        except (KeyError, ValueError):
+            raise ValueError(f"{name}:={text!r}: expected {spec.allowed()}") from None
+    FollowerConfig().replace(**out)          # a typo is reported at launch, not as a silent stop
+    return out
+
+
+def _yaml_value(value: Any) -> str:
+    if isinstance(value, str):
+        return '"' + value.replace('"', '\\"') + '"'
+    if isinstance(value, (tuple, list)):
+        return "[" + ", ".join(_yaml_value(v) for v in value) + "]"
+    if isinstance(value, float):
+        return repr(value)
+    return str(value)
 
 
 def _coerce(p: ParamSpec, value: Any) -> Any:

@@ -1,42 +1,35 @@
-"""Shared test helpers: frames with colored shapes whose right answer is known."""
+"""Shared fixtures; plain helpers live in helpers.py."""
 
 from __future__ import annotations
 
-import cv2
-import numpy as np
+import subprocess
+import sys
+from pathlib import Path
+
 import pytest
+from helpers import frame_with
 
-# BGR colors well inside each lecture preset (checked in test_color), plus near misses.
-BGR = {
-    "red": (30, 30, 220),
-    "green": (40, 200, 40),
-    "blue": (220, 80, 20),
-    "yellow": (20, 220, 230),
-    "orange": (0, 120, 255),
-    "purple": (200, 40, 150),
-}
-
-
-def frame_with(shapes=(), size=(480, 640), background=(90, 90, 90), noise=0, seed=0):
-    """A BGR frame with filled shapes: each ('circle', color, cx, cy, r) or ('rect', color, x, y, w, h)."""
-    h, w = size
-    img = np.empty((h, w, 3), np.uint8)
-    img[:] = background
-    for kind, color, *geom in shapes:
-        bgr = BGR.get(color, color)
-        if kind == "circle":
-            cx, cy, r = geom
-            cv2.circle(img, (int(cx), int(cy)), int(r), bgr, -1)
-        else:
-            x, y, ww, hh = geom
-            cv2.rectangle(img, (int(x), int(y)), (int(x + ww - 1), int(y + hh - 1)), bgr, -1)
-    if noise:
-        rng = np.random.default_rng(seed)
-        img = np.clip(img.astype(np.int16) + rng.integers(-noise, noise + 1, img.shape), 0, 255)
-        img = img.astype(np.uint8)
-    return img
+ROOT = Path(__file__).resolve().parents[1]
+PKG = ROOT / "robot" / "color_follower"
 
 
 @pytest.fixture
 def make_frame():
     return frame_with
+
+
+@pytest.fixture(scope="session")
+def workspace(tmp_path_factory):
+    """A scratch colcon workspace with the package linked into src/, as the README says."""
+    ws = tmp_path_factory.mktemp("ws")
+    (ws / "src").mkdir()
+    (ws / "src" / "color_follower").symlink_to(PKG)
+    colcon = Path(sys.executable).parent / "colcon"
+    if not colcon.exists():
+        pytest.skip("colcon is not installed in this environment")
+    run = subprocess.run([str(colcon), "build", "--event-handlers", "console_cohesion-"],
+                         cwd=ws, capture_output=True, text=True, timeout=300)
+    assert run.returncode == 0, run.stdout + run.stderr
+    return ws
+
+

@@ -1,7 +1,7 @@
 import cv2
 import numpy as np
 import pytest
-from conftest import BGR
+from helpers import BGR
 from hypothesis import given
 from hypothesis import strategies as st
 

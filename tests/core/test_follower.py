@@ -2,7 +2,7 @@
 
 import numpy as np
 import pytest
-from conftest import frame_with
+from helpers import frame_with
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 

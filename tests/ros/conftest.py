@@ -1,0 +1,41 @@
+import sys
+from pathlib import Path
+
+import pytest
+
+sys.path.insert(0, str(Path(__file__).parent))
+
+from rosharness import NodeProcess, Tester, isolated, next_domain  # noqa: E402
+
+sys.path.insert(0, str(Path(__file__).parents[1]))
+
+ok, why = isolated()
+try:
+    import rclpy  # noqa: F401
+except ImportError as exc:  # PyPI's ROS wheels exist for CPython 3.11 only
+    ok, why = False, f"rclpy is not installed here ({exc})"
+
+
+def pytest_collection_modifyitems(items):
+    if not ok:
+        for item in items:
+            if "tests/ros" in str(item.fspath):
+                item.add_marker(pytest.mark.skip(reason=why))
+
+
+@pytest.fixture
+def ros(tmp_path):
+    """A fresh ROS domain, a node factory and a tester; everything is stopped afterwards."""
+    domain = next_domain()
+    nodes = []
+
+    def start(**params):
+        n = NodeProcess(domain, params, tmp_path)
+        nodes.append(n)
+        return n
+
+    tester = Tester(domain)
+    yield start, tester
+    tester.close()
+    for n in nodes:
+        n.close()

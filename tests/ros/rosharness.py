@@ -1,0 +1,224 @@
+"""Helpers for tests that talk to the real node over real DDS, on loopback only.
+
+The node runs as its own process. The test process is the camera (publishing rgb8 frames with
+padded rows, as turtlebot3's camera.launch.py does with format:=BGR888) and the robot base
+(subscribing to /cmd_vel). Every wait is bounded.
+"""
+
+from __future__ import annotations
+
+import itertools
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[2]
+PKG = ROOT / "robot" / "color_follower"
+_domains = itertools.count(11)
+
+
+def isolated() -> tuple[bool, str]:
+    """Whether this process sits in a private network namespace with only loopback."""
+    try:
+        # /proc/net/dev is this process's namespace (/sys/class/net may be the host's mount)
+        lines = Path("/proc/net/dev").read_text().splitlines()[2:]
+        names = sorted(line.split(":")[0].strip() for line in lines)
+    except OSError as exc:
+        return False, f"cannot list network interfaces: {exc}"
+    if names != ["lo"]:
+        return False, (f"network interfaces {names}: ROS tests run only inside a private network "
+                       "namespace (./kit test starts one with unshare -n)")
+    return True, ""
+
+
+def next_domain() -> int:
+    return next(_domains)
+
+
+def ros_env(domain: int) -> dict[str, str]:
+    env = dict(os.environ)
+    env.update(ROS_DOMAIN_ID=str(domain), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST",
+               RMW_IMPLEMENTATION="rmw_fastrtps_cpp", PYTHONUNBUFFERED="1",
+               PYTHONPATH=os.pathsep.join([str(PKG), str(ROOT), env.get("PYTHONPATH", "")]))
+    return env
+
+
+def param_args(params: dict) -> list[str]:
+    out = []
+    for k, v in params.items():
+        text = json.dumps(v) if not isinstance(v, str) else v
+        out += ["-p", f"{k}:={text}"]
+    return out
+
+
+class NodeProcess:
+    """The color_follower node, started with `python -m color_follower.color_follower_node`."""
+
+    def __init__(self, domain: int, params: dict | None = None, log_dir: Path | None = None):
+        self.log_path = (log_dir or Path("/tmp")) / f"node_{domain}_{time.monotonic_ns()}.log"
+        self._log = open(self.log_path, "w")
+        self.proc = subprocess.Popen(
+            [sys.executable, "-m", "color_follower.color_follower_node", "--ros-args",
+             *param_args(params or {})],
+            env=ros_env(domain), stdout=self._log, stderr=subprocess.STDOUT, cwd=str(ROOT))
+
+    def signal(self, sig: int) -> None:
+        self.proc.send_signal(sig)
+
+    def wait(self, timeout: float = 10.0) -> int:
+        try:
+            return self.proc.wait(timeout=timeout)
+        finally:
+            self._log.flush()
+
+    def log(self) -> str:
+        if not self._log.closed:
+            self._log.flush()
+        return self.log_path.read_text()
+
+    def close(self) -> None:
+        if self.proc.poll() is None:
+            self.proc.send_signal(signal.SIGINT)
+            try:
+                self.proc.wait(timeout=5)
+            except subprocess.TimeoutExpired:
+                self.proc.kill()
+                self.proc.wait(timeout=5)
+        self._log.close()
+
+
+@dataclass
+class Received:
+    t: float
+    linear: float
+    angular: float
+
+
+@dataclass
+class Tester:
+    """The test's side of the graph: camera publisher, /cmd_vel and status subscribers."""
+
+    domain: int
+    cmds: list[Received] = field(default_factory=list)
+    status: list[dict] = field(default_factory=list)
+    debug: list[float] = field(default_factory=list)
+
+    def __post_init__(self):
+        import rclpy
+        from geometry_msgs.msg import Twist
+        from rclpy.qos import QoSProfile, ReliabilityPolicy
+        from sensor_msgs.msg import Image
+        from std_msgs.msg import String
+
+        self.rclpy = rclpy
+        self.Image = Image
+        self.context = rclpy.Context()
+        rclpy.init(context=self.context, domain_id=self.domain)
+        self.node = rclpy.create_node("colorlab_test", context=self.context)
+        from rclpy.executors import SingleThreadedExecutor
+
+        self.executor = SingleThreadedExecutor(context=self.context)
+        self.executor.add_node(self.node)
+        self.camera = self.node.create_publisher(
+            Image, "/camera/image_raw", QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT))
+        self.node.create_subscription(
+            Twist, "/cmd_vel",
+            lambda m: self.cmds.append(Received(time.monotonic(), m.linear.x, m.angular.z)), 50)
+        self.node.create_subscription(
+            String, "/color_follower/status", lambda m: self.status.append(json.loads(m.data)), 10)
+        self._debug_sub = None
+
+    def subscribe_debug(self, on: bool = True) -> None:
+        if on and self._debug_sub is None:
+            self._debug_sub = self.node.create_subscription(
+                self.Image, "/color_follower/debug_image",
+                lambda m: self.debug.append(time.monotonic()), 5)
+        elif not on and self._debug_sub is not None:
+            self.node.destroy_subscription(self._debug_sub)
+            self._debug_sub = None
+
+    def spin(self, seconds: float) -> None:
+        end = time.monotonic() + seconds
+        while time.monotonic() < end:
+            self.executor.spin_once(timeout_sec=min(0.02, max(0.0, end - time.monotonic())))
+
+    def publish(self, fields: dict) -> None:
+        msg = self.Image()
+        msg.header.frame_id = "camera"
+        for k, v in fields.items():
+            setattr(msg, k, v)
+        self.camera.publish(msg)
+
+    def feed(self, fields: dict, seconds: float, rate_hz: float = 15.0) -> float:
+        """Publish the same frame at rate_hz for `seconds`; returns the time of the last one."""
+        end = time.monotonic() + seconds
+        last = time.monotonic()
+        while time.monotonic() < end:
+            self.publish(fields)
+            last = time.monotonic()
+            self.spin(1.0 / rate_hz)
+        return last
+
+    def wait_for(self, predicate, timeout: float, what: str):
+        end = time.monotonic() + timeout
+        while time.monotonic() < end:
+            value = predicate()
+            if value:
+                return value
+            self.spin(0.05)
+        raise AssertionError(f"timed out after {timeout:.1f} s waiting for {what}")
+
+    def wait_for_node(self, timeout: float = 15.0) -> None:
+        """Until the node's /cmd_vel publisher is matched (discovery done) and it said hello."""
+        self.wait_for(lambda: self.node.count_publishers("/cmd_vel") > 0 and self.status,
+                      timeout, "the node's status and /cmd_vel publisher")
+
+    def cmds_after(self, t: float) -> list[Received]:
+        return [c for c in self.cmds if c.t > t]
+
+    def set_parameters(self, **values) -> list:
+        from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
+        from rcl_interfaces.srv import SetParameters
+
+        client = self.node.create_client(SetParameters, "/color_follower_node/set_parameters")
+        self.wait_for(lambda: client.service_is_ready(), 10.0, "the set_parameters service")
+        req = SetParameters.Request()
+        for name, v in values.items():
+            pv = ParameterValue()
+            if isinstance(v, bool):
+                pv.type, pv.bool_value = ParameterType.PARAMETER_BOOL, v
+            elif isinstance(v, int):
+                pv.type, pv.integer_value = ParameterType.PARAMETER_INTEGER, v
+            elif isinstance(v, float):
+                pv.type, pv.double_value = ParameterType.PARAMETER_DOUBLE, v
+            else:
+                pv.type, pv.string_value = ParameterType.PARAMETER_STRING, str(v)
+            req.parameters.append(Parameter(name=name, value=pv))
+        future = client.call_async(req)
+        self.wait_for(lambda: future.done(), 10.0, "the set_parameters answer")
+        self.node.destroy_client(client)
+        return list(future.result().results)
+
+    def close(self) -> None:
+        self.executor.shutdown(timeout_sec=1.0)
+        self.node.destroy_node()
+        self.rclpy.shutdown(context=self.context)
+
+
+def frame_fields(color: str = "red", bearing_deg: float = 20.0, distance_m: float = 0.8,
+                 padding: int = 64, seed: int = 0) -> dict:
+    """An rgb8 frame with padded rows of a ball, as the upside-down robot camera sends it."""
+    from colorlab import image_to_msg_fields
+    from colorlab.scene import Camera, Lighting, Scene, ball_scene, render
+
+    cam = Camera(upside_down=True)
+    if color is None:
+        img = render(Scene(lighting=Lighting(), seed=seed), cam).image
+    else:
+        img = render(ball_scene(color, distance_m, bearing_deg, radius=0.05, seed=seed), cam).image
+    return image_to_msg_fields(img, "rgb8", padding=padding)
