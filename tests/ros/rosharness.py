@@ -210,15 +210,21 @@ class Tester:
         self.rclpy.shutdown(context=self.context)
 
 
-def frame_fields(color: str = "red", bearing_deg: float = 20.0, distance_m: float = 0.8,
-                 padding: int = 64, seed: int = 0) -> dict:
-    """An rgb8 frame with padded rows of a ball, as the upside-down robot camera sends it."""
+def frame_fields(color: str = "red", bearing_deg: float = 20.0, distance_m: float = 0.5,
+                 padding: int = 64, seed: int = 0, size: tuple[int, int] = (320, 240),
+                 radius: float = 0.05) -> dict:
+    """An rgb8 frame with padded rows of a ball, as the upside-down robot camera sends it.
+
+    320x240 by default: Fast DDS drops many best-effort 640x480 frames (0.9 MB, fragmented) even
+    on loopback, which would make the tests about DDS rather than about the node. One test and
+    the benchmark use 640x480.
+    """
     from colorlab import image_to_msg_fields
     from colorlab.scene import Camera, Lighting, Scene, ball_scene, render
 
-    cam = Camera(upside_down=True)
+    cam = Camera(size[0], size[1], upside_down=True)
     if color is None:
         img = render(Scene(lighting=Lighting(), seed=seed), cam).image
     else:
-        img = render(ball_scene(color, distance_m, bearing_deg, radius=0.05, seed=seed), cam).image
+        img = render(ball_scene(color, distance_m, bearing_deg, radius=radius, seed=seed), cam).image
     return image_to_msg_fields(img, "rgb8", padding=padding)

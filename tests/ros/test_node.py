@@ -8,8 +8,9 @@ from rosharness import frame_fields
 
 LEFT = frame_fields("red", 20.0)
 RIGHT = frame_fields("red", -20.0)
-NEAR = frame_fields("red", 0.0, distance_m=0.3)
+NEAR = frame_fields("red", 0.0, distance_m=0.35, radius=0.1)     # area above stop_area 18000
 BLUE = frame_fields("blue", 20.0)
+FULL_LEFT = frame_fields("red", 20.0, 0.8, size=(640, 480), padding=128)
 
 
 def steady(tester, fields, seconds=1.2):
@@ -32,6 +33,16 @@ def test_left_right_near_and_other_color(ros):
     other = steady(t, BLUE)
     assert other and all(c.linear == 0.0 and c.angular == 0.0 for c in other)
     assert node.proc.poll() is None
+
+
+def test_full_size_padded_rgb8_frames_turn_the_right_way(ros):
+    start, t = ros
+    start()
+    t.wait_for_node()
+    last = t.feed(FULL_LEFT, 2.0)
+    t.spin(0.3)
+    moving = [c for c in t.cmds if c.t > last - 2.0 and (c.linear or c.angular)]
+    assert moving and all(c.angular > 0.1 for c in moving)      # red stays red: no BGR/RGB swap
 
 
 def test_frames_stop_then_zero_within_frame_timeout(ros):
@@ -125,7 +136,7 @@ def test_debug_images_only_while_someone_subscribes(ros):
     t.status.clear()
     t.wait_for(lambda: t.status, 3, "status")
     assert t.status[-1]["debug_images"] == published
-    assert t.status[-1]["debug_bytes"] >= published * 640 * 480 * 3
+    assert t.status[-1]["debug_bytes"] == published * 320 * 240 * 3    # bgr8 at the frame size
 
 
 @pytest.mark.parametrize("bad", [
