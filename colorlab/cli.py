@@ -136,6 +136,38 @@ def cmd_sim(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_preflight(args: argparse.Namespace) -> int:
+    from . import preflight
+
+    checks = preflight.run(camera=not args.no_camera, topic=args.topic, listen_s=args.listen)
+    for c in checks:
+        print(c.line())
+    bad = [c for c in checks if not c.ok]
+    print(f"{len(checks) - len(bad)} of {len(checks)} checks passed" + ("" if bad else ": ready"))
+    return 1 if bad else 0
+
+
+def cmd_replay(args: argparse.Namespace) -> int:
+    from . import replay
+
+    cfg = config_from_args(args)
+    rows = replay.replay(args.bag, cfg, args.topic)
+    if args.table:
+        for r in rows:
+            print(f"{r.t:7.3f}s  {r.reason:<11} area {r.area:8.0f}  "
+                  f"v {r.linear_x:.2f}  w {r.angular_z:+.2f}")
+    print(replay.summary(rows))
+    if args.out:
+        import matplotlib.pyplot as plt
+
+        ax = replay.plot(rows)
+        ax.figure.tight_layout()
+        ax.figure.savefig(args.out, dpi=90)
+        plt.close(ax.figure)
+        print(f"wrote {args.out}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="colorlab", description=__doc__)
     sub = parser.add_subparsers(dest="command", required=True)
@@ -176,6 +208,23 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--param", "-p", action="append", type=_param, metavar="NAME=VALUE")
     p.add_argument("--out", help="run.html (animation), run.gif or run.png (path plot)")
     p.set_defaults(func=cmd_sim)
+
+    p = sub.add_parser("preflight", help="check ROS_DOMAIN_ID, RMW, numpy/cv_bridge and the camera topic")
+    p.add_argument("--topic", default="/camera/image_raw")
+    p.add_argument("--listen", type=float, default=3.0, help="seconds to listen to the camera")
+    p.add_argument("--no-camera", action="store_true", help="only the environment checks")
+    p.set_defaults(func=cmd_preflight)
+
+    p = sub.add_parser("replay", help="run the follower over a recorded ROS 2 bag")
+    p.add_argument("bag", help="bag folder (sqlite3 .db3 or .mcap)")
+    p.add_argument("--topic", default="/camera/image_raw")
+    p.add_argument("--color", default="red")
+    p.add_argument("--flip", default="both", choices=["none", "horizontal", "vertical", "both"],
+                   help="default 'both': bags from the lecture's robot are upside down")
+    p.add_argument("--param", "-p", action="append", type=_param, metavar="NAME=VALUE")
+    p.add_argument("--table", action="store_true", help="print every frame's decision")
+    p.add_argument("--out", help="plot of the commands (png)")
+    p.set_defaults(func=cmd_replay)
 
     p = sub.add_parser("bench", help="per-frame time of Follower.step vs the lecture's callback")
     p.add_argument("--repeats", type=int, default=5)

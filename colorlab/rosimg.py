@@ -27,6 +27,13 @@ MAX_PIXELS = 40_000_000
 """Frames larger than this (about 7300 x 5500) are rejected as malformed rather than decoded."""
 
 
+def bytes_per_pixel(encoding: str) -> int:
+    """Bytes one pixel takes in an encoding this module reads; ValueError for others."""
+    if encoding not in _CHANNELS:
+        raise ValueError(f"unsupported image encoding {encoding!r}; supported: {', '.join(ENCODINGS)}")
+    return _CHANNELS[encoding]
+
+
 def _field(msg: Any, name: str) -> Any:
     if not hasattr(msg, name):
         raise ValueError(f"image message has no field {name!r}")

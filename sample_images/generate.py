@@ -132,7 +132,7 @@ def bag_frames(n: int = 24):
     cam = Camera(320, 240, upside_down=True)
     for i in range(n):
         b = 25 - 50 * i / (n - 1)
-        yield render(ball_scene("red", 1.0, b, noise=1.0, seed=i), cam).image
+        yield render(ball_scene("red", 0.9, b, radius=0.08, noise=1.0, seed=i), cam).image
 
 
 def build(out: Path) -> dict[str, bytes]:

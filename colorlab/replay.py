@@ -1,0 +1,62 @@
+"""Replaying a recorded bag through the Follower: what would the robot have commanded?"""
+
+from __future__ import annotations
+
+from collections import Counter
+from dataclasses import dataclass
+from pathlib import Path
+
+from .config import FollowerConfig
+from .data import frames_from_bag
+from .follower import Follower
+
+
+@dataclass(frozen=True)
+class ReplayRow:
+    t: float
+    """Seconds from the bag's first frame."""
+    reason: str
+    area: float
+    error_x: int | None
+    linear_x: float
+    angular_z: float
+
+
+def replay(path: str | Path, config: FollowerConfig | None = None,
+           topic: str = "/camera/image_raw") -> list[ReplayRow]:
+    """Run the Follower over every frame of `topic` in the bag, in order."""
+    follower = Follower(config or FollowerConfig())
+    rows: list[ReplayRow] = []
+    t0 = None
+    for stamp, frame in frames_from_bag(path, topic):
+        t0 = stamp if t0 is None else t0
+        step = follower.step(frame)
+        rows.append(ReplayRow((stamp - t0) / 1e9, str(step.reason), step.area, step.error_x,
+                              step.command.linear_x, step.command.angular_z))
+    if not rows:
+        raise ValueError(f"{path}: no frames on {topic}")
+    return rows
+
+
+def summary(rows: list[ReplayRow]) -> str:
+    reasons = Counter(r.reason for r in rows)
+    turning = [r.angular_z for r in rows if r.angular_z]
+    return (f"{len(rows)} frames over {rows[-1].t:.1f} s; "
+            + ", ".join(f"{k}: {v}" for k, v in reasons.most_common())
+            + (f"; angular.z from {min(turning):+.2f} to {max(turning):+.2f} rad/s" if turning else ""))
+
+
+def plot(rows: list[ReplayRow], ax=None):
+    """Commanded linear.x and angular.z against bag time."""
+    import matplotlib.pyplot as plt
+
+    if ax is None:
+        _, ax = plt.subplots(figsize=(7, 3))
+    t = [r.t for r in rows]
+    ax.step(t, [r.angular_z for r in rows], where="post", label="angular.z (rad/s)")
+    ax.step(t, [r.linear_x for r in rows], where="post", label="linear.x (m/s)")
+    ax.axhline(0, color="0.7", lw=0.8)
+    ax.set_xlabel("bag time (s)")
+    ax.set_title("what the robot would have commanded")
+    ax.legend(fontsize="small")
+    return ax
