@@ -31,6 +31,12 @@ def _box(bgr: np.ndarray, box: tuple[int, int, int, int]) -> tuple[int, int, int
     return x0, y0, x1, y1
 
 
+_MAX_WIDTH = 60
+"""Widest hue interval a calibrated color may span (120 degrees; the lecture's green spans 45
+bins). Without a cap, 'every hue but the carpet's' can score well on one frame and select any
+other colored thing on the next."""
+
+
 def _hue_interval(inside: np.ndarray, outside: np.ndarray, n_in: int, n_out: int, weight: float,
                   margin: int = 3) -> tuple[int, int, float]:
     """The circular hue interval maximizing inside share - weight * outside share (shares of all
@@ -38,13 +44,14 @@ def _hue_interval(inside: np.ndarray, outside: np.ndarray, n_in: int, n_out: int
     nothing. Returns (low, high, score)."""
     fi = np.bincount(inside, minlength=_BINS)[:_BINS] / max(1, n_in)
     fo = np.bincount(outside, minlength=_BINS)[:_BINS] / max(1, n_out)
-    # a tiny cost per bin keeps the interval from running on through empty hues
-    gain = fi - weight * fo - 1e-5
+    # Each hue bin costs a little (0.2% of the box): the interval takes in a bin only for the
+    # object's real color, not for a scatter of edge and JPEG pixels through empty hues.
+    gain = fi - weight * fo - 2e-3
     # Best circular run of `gain` (max subarray on the doubled array, at most 180 long).
     g2 = np.concatenate([gain, gain])
     best, best_lo, best_hi = -np.inf, 0, 0
     for start in np.flatnonzero(gain > 0):
-        run = np.cumsum(g2[start:start + _BINS])
+        run = np.cumsum(g2[start:start + _MAX_WIDTH])
         end = int(np.argmax(run))
         if run[end] > best:
             best, best_lo, best_hi = run[end], int(start), int(start + end)
