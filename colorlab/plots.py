@@ -145,3 +145,25 @@ def plot_sweep(rows: Sequence[Mapping[str, Any]], x: str, y: str = "final_distan
     ax.set_ylabel(y)
     ax.grid(True, alpha=0.3)
     return ax
+
+
+def show_images(*images: np.ndarray, titles: Sequence[str] = (), width: float = 4.0, cols: int = 4):
+    """Show BGR images (and 2-D masks) side by side, converted to RGB for matplotlib."""
+    plt = _plt()
+    n = len(images)
+    cols = min(cols, n)
+    rows = math.ceil(n / cols)
+    fig, axes = plt.subplots(rows, cols, figsize=(width * cols, width * 0.75 * rows), squeeze=False)
+    for i, ax in enumerate(axes.flat):
+        ax.set_axis_off()
+        if i >= n:
+            continue
+        img = images[i]
+        if img.ndim == 2:
+            ax.imshow(img, cmap="gray", vmin=0, vmax=255)
+        else:
+            ax.imshow(img[:, :, ::-1])           # OpenCV is BGR, matplotlib wants RGB
+        if i < len(titles):
+            ax.set_title(titles[i], fontsize=10)
+    fig.tight_layout()
+    return fig

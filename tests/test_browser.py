@@ -1,0 +1,107 @@
+"""A student's view: JupyterLab in a real browser, the HSV tuner, a slider moved, the mask redrawn.
+
+JupyterLab listens on 127.0.0.1 on a random port, with a random token passed through the
+environment (never on a command line or in the test output). The browser is Debian's Chromium,
+driven by Playwright; nothing is downloaded.
+"""
+
+import os
+import secrets
+import shutil
+import socket
+import subprocess
+import sys
+import time
+import urllib.request
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+CHROMIUM = shutil.which("chromium") or "/usr/bin/chromium"
+FLAGS = ["--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
+         "--disable-background-networking", "--disable-component-update", "--disable-sync"]
+
+
+def free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+@pytest.fixture
+def lab(tmp_path):
+    if not Path(CHROMIUM).exists():
+        pytest.skip("Debian's chromium is not installed (apt install chromium); .ci/run installs it")
+    pytest.importorskip("playwright")
+    root = tmp_path / "lab"
+    root.mkdir()
+    shutil.copy(ROOT / "notebooks" / "01_hsv.ipynb", root)
+    port, token = free_port(), secrets.token_hex(16)
+    env = dict(os.environ, JUPYTER_TOKEN=token, JUPYTER_CONFIG_DIR=str(tmp_path / "cfg"),
+               JUPYTER_RUNTIME_DIR=str(tmp_path / "rt"), MPLBACKEND="Agg")
+    log = open(tmp_path / "lab.log", "w")
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "jupyter", "lab", "--no-browser", "--ServerApp.ip=127.0.0.1",
+         f"--ServerApp.port={port}", "--ServerApp.port_retries=0", f"--ServerApp.root_dir={root}",
+         "--LabApp.check_for_updates_class=jupyterlab.NeverCheckForUpdate",
+         *(["--allow-root"] if os.geteuid() == 0 else [])],
+        env=env, stdout=log, stderr=subprocess.STDOUT, cwd=root)
+    url = f"http://127.0.0.1:{port}"
+    deadline = time.monotonic() + 90
+    while True:
+        try:
+            req = urllib.request.Request(f"{url}/api/status", headers={"Authorization": f"token {token}"})
+            urllib.request.urlopen(req, timeout=2).read()
+            break
+        except OSError:
+            if proc.poll() is not None or time.monotonic() > deadline:
+                log.close()
+                pytest.fail("JupyterLab did not start:\n" + (tmp_path / "lab.log").read_text()[-2000:])
+            time.sleep(0.5)
+    yield url, token
+    proc.terminate()
+    try:
+        proc.wait(timeout=20)
+    except subprocess.TimeoutExpired:
+        proc.kill()
+    log.close()
+
+
+def test_moving_a_slider_redraws_the_mask(lab):
+    from playwright.sync_api import sync_playwright
+
+    url, token = lab
+    with sync_playwright() as p:
+        browser = p.chromium.launch(executable_path=CHROMIUM, args=FLAGS)
+        page = browser.new_page(viewport={"width": 1400, "height": 1000})
+        page.goto(f"{url}/lab/tree/01_hsv.ipynb?token={token}")
+        page.wait_for_selector(".jp-Notebook", timeout=60_000)
+        page.wait_for_selector(".jp-Notebook-ExecutionIndicator[data-status='idle']", timeout=90_000)
+        page.locator(".lm-MenuBar-itemLabel", has_text="Run").first.click()
+        page.locator(".lm-Menu-itemLabel", has_text="Run All Cells").first.click()
+        mask = page.locator("img.colorlab-mask")
+        mask.wait_for(state="visible", timeout=120_000)
+        page.wait_for_timeout(500)
+        before = mask.screenshot()
+        readout = page.locator(".colorlab-h-hi .widget-readout")
+        readout.click()
+        page.keyboard.press("Control+A")
+        page.keyboard.type("60")
+        page.keyboard.press("Enter")
+        changed = False
+        for _ in range(40):                        # bounded: 10 s
+            page.wait_for_timeout(250)
+            if mask.screenshot() != before:
+                changed = True
+                break
+        page.locator("button", has_text="copy as HSVRange").click()
+        copied = page.locator(".colorlab-range input")
+        page.wait_for_function("el => el.value.length > 0", arg=copied.element_handle(), timeout=10_000)
+        text = copied.input_value()
+        if os.environ.get("COLORLAB_SCREENSHOT"):         # for a person to look at
+            mask.scroll_into_view_if_needed()
+            page.screenshot(path=os.environ["COLORLAB_SCREENSHOT"])
+        browser.close()
+    assert changed, "the mask image did not change after the slider moved"
+    assert text == "HSVRange((170, 100, 80), (60, 255, 255))"
