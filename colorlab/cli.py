@@ -168,6 +168,37 @@ def cmd_replay(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_grade(args: argparse.Namespace) -> int:
+    from . import grading
+
+    if args.action == "check":
+        from .checking import check_my_work
+
+        results = check_my_work(args.target)
+        return 0 if results and all(r.passed for r in results) else 1
+    course = grading.course_at(args.course) if args.course else grading.Course()
+    if args.action == "release":
+        for p in grading.release(course, args.target.split(",")):
+            print(f"released {p}")
+    elif args.action == "collect":
+        if not args.assignment:
+            raise ValueError("collect FOLDER --assignment NAME")
+        got = grading.collect(course, args.target, args.assignment)
+        print(f"collected {len(got.students)} student(s)")
+        for sid, why in got.problems.items():
+            print(f"  NEEDS ATTENTION {sid}: {why}")
+    elif args.action == "autograde":
+        results = grading.autograde(course, args.target, jobs=args.jobs,
+                                    sandbox=None if args.sandbox == "auto" else args.sandbox == "on",
+                                    cell_timeout=args.timeout)
+        print(grading.summary(results))
+    elif args.action == "feedback":
+        print(f"feedback in {grading.feedback(course, args.target)}")
+    elif args.action == "export":
+        print(f"wrote {grading.export(course, args.target or 'grades.csv')}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="colorlab", description=__doc__)
     sub = parser.add_subparsers(dest="command", required=True)
@@ -225,6 +256,20 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--table", action="store_true", help="print every frame's decision")
     p.add_argument("--out", help="plot of the commands (png)")
     p.set_defaults(func=cmd_replay)
+
+    p = sub.add_parser("grade", help="nbgrader for a class: release, collect, autograde, feedback, "
+                                     "export; 'check NOTEBOOK' for students")
+    p.add_argument("action", choices=["release", "collect", "autograde", "feedback", "export", "check"])
+    p.add_argument("target", nargs="?", default="",
+                   help="assignment(s) (release: a,b), the submissions folder (collect), "
+                        "the CSV path (export), or the notebook (check)")
+    p.add_argument("--assignment", help="collect: which assignment the folder holds")
+    p.add_argument("--course", help="course root (default: grading/)")
+    p.add_argument("--jobs", type=int, default=2, help="autograde: nbgrader processes at once")
+    p.add_argument("--timeout", type=int, help="autograde: seconds per cell (default 60)")
+    p.add_argument("--sandbox", choices=["auto", "on", "off"], default="auto",
+                   help="run student code under bubblewrap (auto: when bwrap works)")
+    p.set_defaults(func=cmd_grade)
 
     p = sub.add_parser("bench", help="per-frame time of Follower.step vs the lecture's callback")
     p.add_argument("--repeats", type=int, default=5)

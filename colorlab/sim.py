@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import math
 from collections import deque
-from collections.abc import Iterable, Mapping, Sequence
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass, field, replace
 from itertools import product
 from typing import Any
@@ -179,6 +179,7 @@ def simulate(
     physics_hz: float = 200.0,
     stop_when_settled: bool = True,
     keep_frames: int = 0,
+    policy: Callable[[np.ndarray], Any] | None = None,
 ) -> SimResult:
     """Run the Follower in closed loop for `duration_s` simulated seconds.
 
@@ -186,6 +187,9 @@ def simulate(
     that do not wait for a frame (the watchdog's stop). With stop_when_settled the run ends
     early once the robot has been at rest, with the target in sight and nothing left to
     happen, for 2 s. keep_frames=N keeps every Nth frame's debug overlay for the animation.
+
+    `policy`, if given, replaces the Follower: a function from a BGR frame to (linear_x,
+    angular_z) or a Command (how the graded exercise drives a student's own follower).
     """
     from .overlay import overlay
 
@@ -231,7 +235,7 @@ def simulate(
             if sc.frames_stop_at_s is None or t < sc.frames_stop_at_s:
                 scene = _scene_at(sc, t, cam, target, start_target, seed * 100003 + frame_index)
                 frame = camera_frame(scene, bot.camera, render_scale)
-                step: Step = follower.step(frame)
+                step: Step = follower.step(frame) if policy is None else _policy_step(policy, frame)
                 watchdog.frame(t)
                 watchdog_stopped = False
                 pending.append((t + latency_s, step.command))
@@ -277,6 +281,13 @@ def simulate(
     path = path[: k + 1]
     metrics = _metrics(log, cfg, collided, float(path[-1, 0]), v_act, w_act, applied)
     return SimResult(cfg, sc, tuple(log), metrics, path)
+
+
+def _policy_step(policy: Callable[[np.ndarray], Any], frame: np.ndarray) -> Step:
+    out = policy(frame)
+    cmd = out if isinstance(out, Command) else Command(*out)
+    return Step(cmd, Reason.TRACKING if not cmd.is_stop else Reason.NO_TARGET, None,
+                np.zeros(frame.shape[:2], np.uint8), None, frame, "none")
 
 
 def _metrics(log: Sequence[FrameLog], cfg: FollowerConfig, collided: bool, t_end: float,

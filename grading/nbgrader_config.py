@@ -1,0 +1,41 @@
+"""nbgrader configuration of the colorlab course. Use it through `colorlab grade ...`, or run
+nbgrader from this folder. The instructor's masters stay in ../exercises (with solutions and
+hidden tests); nbgrader writes release/, submitted/, autograded/, feedback/ and gradebook.db here.
+"""
+
+import os
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+c = get_config()  # noqa: F821 - provided by nbgrader
+
+c.CourseDirectory.course_id = "colorlab"
+c.CourseDirectory.root = os.environ.get("COLORLAB_COURSE", HERE)
+c.CourseDirectory.source_directory = os.environ.get(
+    "COLORLAB_EXERCISES", os.path.join(HERE, "..", "exercises"))
+
+# Student code: a minute per cell at most (an infinite loop costs one cell, not the batch),
+# interrupted rather than left running, and its output capped.
+c.Execute.timeout = int(os.environ.get("COLORLAB_CELL_TIMEOUT", "60"))
+c.Execute.interrupt_on_timeout = True
+c.LimitOutput.max_lines = 1000
+c.LimitOutput.max_traceback = 100
+
+# A grade cell the student deleted is put back (and scores what the student's code earns),
+# instead of silently vanishing from the total.
+c.OverwriteCells.add_missing_cells = True
+
+# nbgrader scores a cell 0 if anything reaches stderr. The tests write nothing there; library
+# warnings (deprecations in a newer numpy or matplotlib) are removed rather than failing a student.
+c.IgnorePattern.enabled = True
+c.IgnorePattern.pattern = r"(?m)^.*(Warning|warnings\.warn).*$\n?"
+
+c.ClearSolutions.code_stub = {"python": "# YOUR CODE HERE\nraise NotImplementedError()"}
+c.Autograde.create_student = True
+
+# Feedback goes to students: no hidden tests in it, not even quoted in a traceback.
+from nbconvert.preprocessors import CSSHTMLHeaderPreprocessor  # noqa: E402
+from nbgrader.preprocessors import GetGrades  # noqa: E402
+
+from colorlab.grading import HideHiddenTests  # noqa: E402
+
+c.GenerateFeedback.preprocessors = [GetGrades, CSSHTMLHeaderPreprocessor, HideHiddenTests]
