@@ -1,6 +1,7 @@
 """Autograde a class of 40 generated submissions of one assignment; print notebooks per second.
 
-    ./kit bench      (or: unshare -n sh -c 'ip link set lo up && .venv/bin/python benchmarks/grading_throughput.py')
+    ./kit bench
+    unshare -n sh -c 'ip link set lo up && .venv/bin/python benchmarks/grading_throughput.py'  # by hand
 
 Submissions are the reference solution with small variations (some wrong), named like a real
 class list, graded sandboxed (when bubblewrap works) with 1 and 2 parallel nbgrader processes.
