@@ -118,8 +118,8 @@ def run(frames: Sequence[np.ndarray] | None = None, repeats: int = 5,
         "step_vs_lecture": step_ms / lecture_ms,
         "half_vs_lecture": half_ms / lecture_ms,
         "half_same_choice": same_choice(frames, full, half),
-        **({"render_fps_320": render_fps((240, 320)), "render_fps_640": render_fps((480, 640))}
-           if scene else {}),
+        **({"render_fps_320": render_fps((240, 320)), "render_fps_640": render_fps((480, 640)),
+            "tuner_ms": tuner_ms(frames)} if scene else {}),
     }
 
 
@@ -136,7 +136,28 @@ def report(r: dict[str, float]) -> str:
         f"  same target at scale .5: {r['half_same_choice'] * 100:.0f}% of frames",
         *([f"scene renderer: {r['render_fps_320']:.0f} frames/s at 320x240, "
            f"{r['render_fps_640']:.0f} frames/s at 640x480"] if "render_fps_320" in r else []),
+        *([f"HSV tuner: {r['tuner_ms']:.1f} ms per slider change at 640x480 (target < 50)"]
+          if r.get("tuner_ms") is not None else []),
     ])
+
+
+def tuner_ms(frames: Sequence[np.ndarray], repeats: int = 3) -> float | None:
+    """Milliseconds per HSV-tuner slider change at the frames' size (None without ipywidgets)."""
+    try:
+        from .widgets import HSVTuner
+    except ImportError:
+        return None
+    try:
+        tuner = HSVTuner({str(i): f for i, f in enumerate(frames[:5])}, "red")
+    except ImportError:
+        return None
+    runs = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        for v in range(150, 170):
+            tuner.h_lo.value = v                 # each change recomputes mask, blob and images
+        runs.append((time.perf_counter() - t0) * 1000 / 20)
+    return float(np.median(runs))
 
 
 def sim_speed(duration_s: float = 30.0) -> list[tuple[str, float, float]]:

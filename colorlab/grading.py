@@ -186,7 +186,6 @@ class StudentResult:
     score: float | None
     max_score: float
     attention: list[str]
-    seconds: float
 
 
 def _locked_sources(nb_path: Path) -> dict[str, str]:
@@ -313,7 +312,7 @@ def autograde(course: Course, assignment: str, jobs: int = 2, sandbox: bool | No
     results = []
     for sid in students:
         notes = ([failed[sid]] if sid in failed else []) + _inspect(course, assignment, sid, notebooks)
-        results.append(StudentResult(sid, None, 0.0, notes, 0.0))
+        results.append(StudentResult(sid, None, 0.0, notes))
     scores = _scores(course, assignment)
     full = max((m for _, m in scores.values()), default=0.0)
     for r in results:
@@ -325,7 +324,7 @@ def autograde(course: Course, assignment: str, jobs: int = 2, sandbox: bool | No
             r.attention.insert(0, problems[r.student])
     for sid, why in problems.items():
         if sid not in {r.student for r in results}:
-            results.append(StudentResult(sid, 0.0, full, [why], 0.0))
+            results.append(StudentResult(sid, 0.0, full, [why]))
     elapsed = time.monotonic() - start_all
     progress(f"graded {len(students)} submission(s) in {elapsed:.1f} s "
              f"({len(students) * len(notebooks) / max(elapsed, 1e-9):.2f} notebooks/s), "

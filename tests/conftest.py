@@ -7,15 +7,9 @@ import sys
 from pathlib import Path
 
 import pytest
-from helpers import frame_with
 
 ROOT = Path(__file__).resolve().parents[1]
 PKG = ROOT / "robot" / "color_follower"
-
-
-@pytest.fixture
-def make_frame():
-    return frame_with
 
 
 @pytest.fixture(scope="session")
