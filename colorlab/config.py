@@ -215,15 +215,20 @@ def _yaml_value(value: Any) -> str:
 
 def _coerce(p: ParamSpec, value: Any) -> Any:
     """Lists to tuples, 3 to 3.0 for float fields, 800.0 to 800 for int fields; nothing lossy."""
-    if isinstance(value, list):
+    if isinstance(value, (list, tuple)) or getattr(value, "ndim", 0) >= 1:   # also numpy arrays
+        items = value.tolist() if hasattr(value, "tolist") else value
         return tuple(_coerce(ParamSpec(p.name, "int", 0, "", None, None, None, False), v)
-                     for v in value)
+                     for v in items)
     if isinstance(value, bool):
         return value
     if p.kind == "float" and isinstance(value, int):
         return float(value)
     if p.kind == "int" and isinstance(value, float) and value.is_integer():
         return int(value)
+    if p.kind == "int" and hasattr(value, "item") and float(value).is_integer():
+        return int(value)                    # numpy integers
+    if p.kind == "float" and hasattr(value, "item"):
+        return float(value)                  # numpy floats
     return value
 
 

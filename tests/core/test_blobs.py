@@ -5,8 +5,6 @@ from hypothesis import strategies as st
 
 from colorlab import Blob, clean_mask, largest_blob, measure
 
-pytestmark = pytest.mark.core
-
 
 def square_mask(x, y, w, h, shape=(240, 320)):
     m = np.zeros(shape, np.uint8)

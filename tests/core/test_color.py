@@ -7,8 +7,6 @@ from hypothesis import strategies as st
 
 from colorlab import PRESETS, HSVRange, color_mask, resolve, to_hsv
 
-pytestmark = pytest.mark.core
-
 
 def hsv_pixels(values):
     return np.array([values], np.uint8)

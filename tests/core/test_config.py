@@ -4,8 +4,6 @@ import pytest
 
 from colorlab import FollowerConfig, HSVRange
 
-pytestmark = pytest.mark.core
-
 LECTURE = {
     "image_topic": "/camera/image_raw", "cmd_vel_topic": "/cmd_vel", "target_color": "red",
     "linear_speed": 0.08, "angular_gain": 0.004, "min_area": 800, "stop_area": 18000,
@@ -88,3 +86,15 @@ def test_from_mapping_coerces_and_rejects_unknown_names():
         FollowerConfig.from_mapping({"speed": 0.1})
     with pytest.raises(ValueError, match="linear_speed"):
         FollowerConfig().replace(linear_speed=0.3)
+
+
+def test_numpy_values_are_accepted_as_plain_numbers():
+    import numpy as np
+
+    cfg = FollowerConfig().replace(target_color="custom", custom_hsv_lower=np.array([170, 90, 90]),
+                                   custom_hsv_upper=(np.int64(8), 255, 255), min_area=np.int32(900),
+                                   linear_speed=np.float32(0.05))
+    assert cfg.custom_hsv_lower == (170, 90, 90) and type(cfg.custom_hsv_upper[0]) is int
+    assert type(cfg.min_area) is int and type(cfg.linear_speed) is float
+    with pytest.raises(ValueError, match="min_area"):
+        FollowerConfig().replace(min_area=np.float64(900.5))

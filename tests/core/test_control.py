@@ -6,8 +6,6 @@ from hypothesis import strategies as st
 
 from colorlab import MAX_ANGULAR_Z, MAX_LINEAR_X, Command, drive, steer
 
-pytestmark = pytest.mark.core
-
 anything = st.floats(allow_nan=True, allow_infinity=True) | st.integers(-10**9, 10**9)
 
 

@@ -9,8 +9,6 @@ from hypothesis import strategies as st
 from colorlab import Follower, FollowerConfig, Reason, overlay
 from colorlab.lecture import lecture_callback
 
-pytestmark = pytest.mark.core
-
 COLORS = ["red", "green", "blue", "yellow"]
 
 

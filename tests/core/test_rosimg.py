@@ -7,8 +7,6 @@ from hypothesis import strategies as st
 
 from colorlab import ENCODINGS, image_from_msg, image_to_msg_fields
 
-pytestmark = pytest.mark.core
-
 LOSSLESS = ["bgr8", "rgb8", "bgra8", "rgba8", "8UC3"]
 YUV = ["yuv422", "uyvy", "yuv422_yuy2", "yuyv"]
 
