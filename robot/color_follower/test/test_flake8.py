@@ -2,8 +2,10 @@
 
 from pathlib import Path
 
-from ament_flake8.main import main_with_errors
 import pytest
+
+# on a robot ament_lint is installed; PyPI has it for CPython 3.11 only
+main_with_errors = pytest.importorskip('ament_flake8.main').main_with_errors
 
 PKG = Path(__file__).resolve().parent.parent
 PATHS = [str(PKG / p) for p in ('color_follower', 'launch', 'setup.py', 'test')]

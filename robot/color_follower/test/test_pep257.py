@@ -2,8 +2,10 @@
 
 from pathlib import Path
 
-from ament_pep257.main import main
 import pytest
+
+# on a robot ament_lint is installed; PyPI has it for CPython 3.11 only
+main = pytest.importorskip('ament_pep257.main').main
 
 PKG = Path(__file__).resolve().parent.parent
 
