@@ -30,7 +30,7 @@ def test_committed_without_outputs(path):
 @pytest.mark.parametrize("path", NOTEBOOKS, ids=lambda p: p.stem)
 def test_notebook_runs_headless(path, tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)                      # files a lesson writes land here
-    monkeypatch.setenv("MPLBACKEND", "Agg")
+    monkeypatch.delenv("MPLBACKEND", raising=False)  # the kernel's inline backend, as in JupyterLab
     nb = nbformat.read(path, as_version=4)
     start = time.monotonic()
     client = NotebookClient(nb, timeout=240, kernel_name="python3",
@@ -41,6 +41,9 @@ def test_notebook_runs_headless(path, tmp_path, monkeypatch):
               if o.get("output_type") == "error" or o.get("name") == "stderr"]
     assert not errors, errors[:1]
     assert any(c.get("outputs") for c in nb.cells if c.cell_type == "code")
+    if "plt." in path.read_text() or "show_images(" in path.read_text():
+        pictures = [o for c in nb.cells for o in c.get("outputs", []) if "image/png" in o.get("data", {})]
+        assert pictures, "a lesson with plots showed none"
 
 
 def test_whole_set_runs_in_under_five_minutes():
