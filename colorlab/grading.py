@@ -21,6 +21,7 @@ import shutil
 import subprocess
 import sys
 import tempfile
+import threading
 import time
 import zipfile
 from concurrent.futures import ThreadPoolExecutor
@@ -276,7 +277,15 @@ def autograde(course: Course, assignment: str, jobs: int = 2, sandbox: bool | No
             cmd = [sys.executable, "-m", "nbgrader", *args]
             proc = subprocess.Popen(cmd, cwd=course.root, env=env, stdout=subprocess.PIPE,
                                     stderr=subprocess.STDOUT, text=True)
-            deadline = time.monotonic() + (per_cell * 12 + 60) * len(group) + 60
+            # A backstop beyond the per-cell timeouts: a silent hang cannot hold the batch.
+            killed = threading.Event()
+
+            def stop() -> None:
+                killed.set()
+                proc.kill()
+
+            timer = threading.Timer((per_cell * 12 + 60) * len(group) + 60, stop)
+            timer.start()
             current = None
             seen: dict[str, list[str]] = {}
             assert proc.stdout is not None
@@ -292,12 +301,14 @@ def autograde(course: Course, assignment: str, jobs: int = 2, sandbox: bool | No
                     sid = re.search(r"for student '([^']+)'", line)
                     if sid:
                         failed[sid.group(1)] = _why("".join(seen.get(sid.group(1), [])))
-                if time.monotonic() > deadline:
-                    proc.kill()
-                    for sid in group:
-                        failed.setdefault(sid, "grading took too long and was stopped")
-                    break
             proc.wait()
+            timer.cancel()
+            if killed.is_set():
+                for sid in group:
+                    if sid not in done and sid != current:
+                        failed.setdefault(sid, "grading took too long and was stopped")
+                if current is not None:
+                    failed.setdefault(current, "grading took too long and was stopped")
             if current is not None:
                 _tick(current)
 
