@@ -44,8 +44,8 @@ def _blob_region(contour: np.ndarray, shape: tuple[int, int]) -> np.ndarray:
 
 def score_sample(sample: Sample, config: FollowerConfig) -> Outcome:
     """Run one Follower step on the sample (image_flip 'none': samples are upright) and score it."""
-    cfg = config.replace(target_color=sample.target_color, image_flip="none") \
-        if config.target_color != "custom" else config.replace(image_flip="none")
+    color = {} if config.target_color == "custom" else {"target_color": sample.target_color}
+    cfg = config.replace(image_flip="none", **color)
     img = sample.image
     step = Follower(cfg).step(img)
     targets = sample.targets

@@ -88,7 +88,7 @@ class Follower:
     """
 
     def __init__(self, config: FollowerConfig | None = None) -> None:
-        self._config = (config or FollowerConfig()).validate()
+        self.config = config or FollowerConfig()
         self._arrived = False
 
     @property
@@ -98,6 +98,7 @@ class Follower:
     @config.setter
     def config(self, value: FollowerConfig) -> None:
         self._config = value.validate()
+        self._ranges = value.hsv_ranges()     # once per config, not once per frame
 
     def reset(self) -> None:
         self._arrived = False
@@ -122,7 +123,7 @@ class Follower:
         else:
             image = work = orient(frame, cfg.image_flip)
         kernel = cfg.kernel_size if scale == 1.0 else max(1, int(cfg.kernel_size / scale + 0.5))
-        mask = color_mask(to_hsv(work), cfg.hsv_ranges())
+        mask = color_mask(to_hsv(work), self._ranges)
         mask = clean_mask(mask, kernel, cfg.erode_iterations, cfg.dilate_iterations)
         return image, mask, largest_contour(mask), scale
 

@@ -130,11 +130,10 @@ class Obj:
 
     @property
     def h(self) -> float:
-        if self.shape == "ball":
+        """Height: a ball's or cube's is its size doubled; a cylinder's or cone's may be set."""
+        if self.shape in ("ball", "cube") or self.height is None:
             return 2 * self.size
-        if self.shape == "cube":
-            return 2 * self.size
-        return self.height if self.height is not None else 2 * self.size
+        return self.height
 
     @property
     def center(self) -> np.ndarray:
