@@ -7,6 +7,7 @@ defaults; the rest are the kit's own and default to the lecture's behaviour.
 
 from __future__ import annotations
 
+import array
 import dataclasses
 import math
 from collections.abc import Mapping
@@ -215,7 +216,8 @@ def _yaml_value(value: Any) -> str:
 
 def _coerce(p: ParamSpec, value: Any) -> Any:
     """Lists to tuples, 3 to 3.0 for float fields, 800.0 to 800 for int fields; nothing lossy."""
-    if isinstance(value, (list, tuple)) or getattr(value, "ndim", 0) >= 1:   # also numpy arrays
+    if isinstance(value, (list, tuple, array.array)) or getattr(value, "ndim", 0) >= 1:
+        # lists (yaml), tuples, numpy arrays, and array.array (rclpy's integer arrays)
         items = value.tolist() if hasattr(value, "tolist") else value
         return tuple(_coerce(ParamSpec(p.name, "int", 0, "", None, None, None, False), v)
                      for v in items)

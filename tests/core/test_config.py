@@ -98,3 +98,7 @@ def test_numpy_values_are_accepted_as_plain_numbers():
     assert type(cfg.min_area) is int and type(cfg.linear_speed) is float
     with pytest.raises(ValueError, match="min_area"):
         FollowerConfig().replace(min_area=np.float64(900.5))
+    import array  # how rclpy hands over integer arrays
+
+    cfg = FollowerConfig().replace(custom_hsv_lower=array.array("q", [5, 6, 7]))
+    assert cfg.custom_hsv_lower == (5, 6, 7)

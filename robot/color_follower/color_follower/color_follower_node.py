@@ -153,12 +153,7 @@ class ColorFollowerNode(Node):
         self.status_pub.publish(String(data=json.dumps(status)))
 
     def on_parameters(self, params):
-        changes = {}
-        for p in params:
-            value = p.value
-            if isinstance(value, (list, tuple)) or hasattr(value, 'tolist'):
-                value = list(value)
-            changes[p.name] = value
+        changes = {p.name: p.value for p in params}    # FollowerConfig coerces arrays
         try:
             config = self.follower.config.replace(**changes)
         except ValueError as exc:
