@@ -7,7 +7,7 @@ from dataclasses import dataclass, field
 import cv2
 import numpy as np
 
-from .checks import check_mask
+from ._validate import check_mask
 
 
 @dataclass(frozen=True)

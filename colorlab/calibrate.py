@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .checks import check_bgr
+from ._validate import check_bgr
 from .color import HUE_MAX, HSVRange, to_hsv
 
 _BINS = 180
@@ -105,7 +105,7 @@ def range_from_roi(bgr: np.ndarray, box: tuple[int, int, int, int], weight: floa
     shares of each). Grey pixels (saturation below `min_saturation`) have no reliable hue and
     never count as the object. Red is handled like any other hue: the interval may wrap through 0.
 
-    >>> from colorlab.scene import ball_scene, render
+    >>> from colorlab.world.scene import ball_scene, render
     >>> r = render(ball_scene("red", 0.8, 0.0))
     >>> rng = range_from_roi(r.image, r.target.bbox)
     >>> rng.wraps or rng.lower[0] == 0

@@ -13,7 +13,7 @@ from functools import lru_cache
 import cv2
 import numpy as np
 
-from .checks import check_bgr, check_hsv
+from ._validate import check_bgr, check_hsv
 
 HUE_MAX = 179
 """Largest hue OpenCV produces for 8-bit images (0-179). 180 is accepted as an upper bound, as

@@ -14,8 +14,8 @@ from enum import Enum
 import cv2
 import numpy as np
 
+from ._validate import check_bgr
 from .blobs import Blob, clean_mask, largest_contour, measure
-from .checks import check_bgr
 from .color import color_mask, to_hsv
 from .config import FollowerConfig
 from .control import STOP, Command, drive, steer

@@ -13,7 +13,7 @@ from typing import Any
 import cv2
 import numpy as np
 
-from .checks import check_bgr
+from ._validate import check_bgr
 
 # encoding -> (bytes per pixel, decoder to BGR from an (h, w, bytes-per-pixel) uint8 array)
 _CHANNELS = {

@@ -18,8 +18,8 @@ from pathlib import Path
 import cv2
 import numpy as np
 
-from colorlab.data import write_bag
-from colorlab.scene import Camera, Lighting, Obj, Scene, ball_scene, place, render
+from colorlab.world.data import write_bag
+from colorlab.world.scene import Camera, Lighting, Obj, Scene, ball_scene, place, render
 
 HERE = Path(__file__).resolve().parent
 JPEG_QUALITY = 90

@@ -1,4 +1,4 @@
-from colorlab import bench
+from colorlab.tools import bench
 
 
 def test_bench_runs_and_half_scale_picks_the_same_targets():

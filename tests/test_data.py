@@ -7,7 +7,7 @@ import cv2
 import numpy as np
 import pytest
 
-from colorlab.data import (
+from colorlab.world.data import (
     exif_orientation,
     frames_from_bag,
     load_samples,
@@ -15,7 +15,7 @@ from colorlab.data import (
     samples_dir,
     write_bag,
 )
-from colorlab.scene import Camera, ball_scene, render
+from colorlab.world.scene import Camera, ball_scene, render
 
 REAL = samples_dir() / "real"
 

@@ -3,9 +3,9 @@ import json
 import pytest
 
 from colorlab import FollowerConfig
-from colorlab.cli import main
-from colorlab.data import load_samples
-from colorlab.evaluate import evaluate, format_table, score_sample, summarize
+from colorlab.tools.cli import main
+from colorlab.tools.evaluate import evaluate, format_table, score_sample, summarize
+from colorlab.world.data import load_samples
 
 
 def test_default_presets_on_the_synthetic_set():

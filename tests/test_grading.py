@@ -4,11 +4,11 @@ import csv
 import json
 import zipfile
 
+import colorlab_grading as grading
 import nbformat
 import pytest
 
-from colorlab import grading
-from colorlab.checking import check_notebook
+from colorlab.classroom.answers import check_notebook
 
 EXERCISES = grading.EXERCISES
 ASSIGNMENTS = sorted(p.name for p in EXERCISES.iterdir() if p.is_dir())

@@ -55,8 +55,8 @@ def test_whole_set_runs_in_under_five_minutes():
 
 
 def test_widgets_respond_headless():
-    from colorlab import widgets
-    from colorlab.data import load_samples
+    from colorlab.classroom import widgets
+    from colorlab.world.data import load_samples
 
     tuner = widgets.HSVTuner({s.name: s.image for s in load_samples(tags="basic")}, "red")
     before = tuner.mask_view.value

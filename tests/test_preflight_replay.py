@@ -1,10 +1,10 @@
 import pytest
 
 from colorlab import FollowerConfig
-from colorlab.cli import main
-from colorlab.data import samples_dir
-from colorlab.preflight import check_domain, check_localhost, check_numpy, check_rmw
-from colorlab.replay import replay, summary
+from colorlab.tools.cli import main
+from colorlab.tools.preflight import check_domain, check_localhost, check_numpy, check_rmw
+from colorlab.tools.replay import replay, summary
+from colorlab.world.data import samples_dir
 
 
 @pytest.mark.parametrize("value, ok", [(None, False), ("", False), ("abc", False), ("200", False),

@@ -6,6 +6,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 import yaml
 from helpers import site_packages
@@ -48,7 +49,41 @@ def test_package_xml_and_setup():
     assert '<package format="3">' in xml and "<build_type>ament_python</build_type>" in xml
     assert "python3-numpy" in xml and "python3-opencv" in xml and "cv_bridge" not in xml
     assert (PKG / "resource" / "color_follower").is_file()
-    assert (PKG / "colorlab").resolve() == (ROOT / "colorlab").resolve()
+
+def _node_closure() -> set[str]:
+    """The colorlab modules the node imports, directly or through other colorlab modules."""
+    def imports(path: Path, pkg_rel: bool) -> set[str]:
+        out = set()
+        for n in ast.walk(ast.parse(path.read_text())):
+            if isinstance(n, ast.ImportFrom):
+                if n.level == 1 and pkg_rel:
+                    out |= {n.module} if n.module else {a.name for a in n.names}
+                elif n.level == 0 and n.module and n.module.split(".")[0] == "colorlab":
+                    parts = n.module.split(".")
+                    out.add(parts[1] if len(parts) > 1 else "__init__")
+                    if len(parts) == 1:
+                        out |= {a.name for a in n.names if (ROOT / "colorlab" / f"{a.name}.py").exists()}
+        return out
+    todo = imports(PKG / "color_follower" / "color_follower_node.py", False) | {"__init__"}
+    seen: set[str] = set()
+    while todo:
+        m = todo.pop()
+        if m in seen:
+            continue
+        seen.add(m)
+        path = ROOT / "colorlab" / f"{m}.py"
+        assert path.is_file(), f"the node needs colorlab.{m}, which is not a module of the pipeline"
+        todo |= imports(path, True)
+    return seen
+
+
+def test_robot_gets_exactly_the_modules_the_node_imports():
+    """robot/color_follower/colorlab/ links the pipeline modules the node needs, and nothing else:
+    no simulator, classroom tools, grader or benchmarks on the Pi."""
+    links = {p.stem: p for p in (PKG / "colorlab").glob("*.py")}
+    assert set(links) == _node_closure() | {"_compat"}
+    for name, link in links.items():
+        assert link.is_symlink() and link.resolve() == (ROOT / "colorlab" / f"{name}.py").resolve()
 
 
 def test_colcon_build_installs_node_library_launch_and_config(workspace):
@@ -61,14 +96,49 @@ def test_colcon_build_installs_node_library_launch_and_config(workspace):
     sp = site_packages(workspace)
     assert (sp / "colorlab" / "follower.py").is_file() and not (sp / "colorlab").is_symlink()
     assert (sp / "color_follower" / "color_follower_node.py").is_file()
+    for absent in ("world", "classroom", "tools", "colorlab_grading"):
+        assert not (sp / "colorlab" / absent).exists() and not (sp / absent).exists()
+
+
+SYMLINK_PROBE = """
+import sys, colorlab, color_follower
+from colorlab import Follower
+assert colorlab.__file__.startswith(sys.argv[1]), colorlab.__file__
+print(Follower().config.stop_area, color_follower.__name__, colorlab.__file__)
+"""
+
+
+def test_symlink_install_builds_and_imports(symlink_workspace, tmp_path):
+    """`colcon build --symlink-install` (the README's robot set-up) gives an importable package
+    whose colorlab is only the pipeline, edits to the repository's library show up without a
+    rebuild, and the node's console script exists."""
+    ws = symlink_workspace
+    lib = ws / "install" / "color_follower" / "lib"
+    assert (lib / "color_follower" / "color_follower_node").is_file()
+    found = list(lib.glob("python3*/site-packages"))
+    assert len(found) == 1
+    paths = [str(found[0])]
+    # ament_python's symlink install is a `develop` install: the build folder holds the links
+    pth = list(found[0].glob("*.egg-link")) + list(found[0].glob("easy-install.pth"))
+    for f in pth:
+        paths += [line.strip() for line in f.read_text().splitlines() if line.strip().startswith("/")]
+    env = {"PATH": os.environ["PATH"], "PYTHONPATH": os.pathsep.join(paths), "HOME": str(tmp_path)}
+    run = subprocess.run([sys.executable, "-c", SYMLINK_PROBE, str(ws)], cwd=tmp_path,
+                         env=env, capture_output=True, text=True, timeout=120)
+    assert run.returncode == 0, run.stdout + run.stderr
+    stop_area, name, init = run.stdout.split()
+    assert (stop_area, name) == ("18000", "color_follower")
+    installed = Path(init).parent
+    assert {p.name for p in installed.glob("*.py")} == {f"{m}.py" for m in _node_closure() | {"_compat"}}
+    assert not any(p.is_dir() and p.name != "__pycache__" for p in installed.iterdir())
+    assert (installed / "follower.py").resolve() == (ROOT / "colorlab" / "follower.py").resolve()
 
 
 PROBE = """
 import sys, colorlab, numpy, cv2
 assert colorlab.__file__.startswith(sys.argv[1]), colorlab.__file__
 from colorlab import Follower
-from colorlab.scene import Camera, ball_scene, render
-step = Follower().step(render(ball_scene("red", 0.8, 20.0), Camera(upside_down=True)).image)
+step = Follower().step(numpy.load(sys.argv[2]))
 assert str(step.reason) == "tracking" and step.command.angular_z > 0, step
 print(numpy.__version__, cv2.__version__)
 """
@@ -78,9 +148,12 @@ def test_installed_space_alone_runs_the_follower_on_the_oldest_numpy_and_opencv(
     oldest = os.environ.get("COLORLAB_OLDEST_PYTHON")
     if not oldest or not Path(oldest).exists():
         pytest.skip("no oldest-versions venv here (./kit test makes .venv-oldest on Python 3.10/3.11)")
+    from colorlab.world.scene import Camera, ball_scene, render
+    frame = tmp_path / "frame.npy"
+    np.save(frame, render(ball_scene("red", 0.8, 20.0), Camera(upside_down=True)).image)
     sp = site_packages(workspace)
     env = {"PATH": os.environ["PATH"], "PYTHONPATH": str(sp), "HOME": str(tmp_path)}
-    run = subprocess.run([oldest, "-c", PROBE, str(sp)], cwd=tmp_path, env=env,
+    run = subprocess.run([oldest, "-c", PROBE, str(sp), str(frame)], cwd=tmp_path, env=env,
                          capture_output=True, text=True, timeout=120)
     assert run.returncode == 0, run.stderr
     assert run.stdout.split() == ["1.23.5", "4.5.5"]

@@ -5,10 +5,10 @@ import math
 import pytest
 
 from colorlab import FollowerConfig
-from colorlab.cli import main
 from colorlab.control import Command
 from colorlab.safety import FrameWatchdog, truncate_like_turtlebot3
-from colorlab.sim import Scenario, format_rows, simulate, sweep
+from colorlab.tools.cli import main
+from colorlab.world.sim import Scenario, format_rows, simulate, sweep
 
 
 @pytest.fixture(scope="module")
@@ -101,7 +101,7 @@ def test_sim_cli_prints_metrics_and_writes_plot(capsys, tmp_path):
 
 
 def test_animation_plays_inline_and_saves_a_gif(tmp_path):
-    from colorlab import plots
+    from colorlab.classroom import plots
 
     r = simulate(scenario=Scenario(distance_m=0.8, bearing_deg=10), duration_s=1.0, keep_frames=6)
     html = plots.animation_html(r)

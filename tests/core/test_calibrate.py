@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from colorlab import Follower, FollowerConfig, HSVRange, color_mask, range_from_roi, to_hsv
-from colorlab.scene import Lighting, Obj, Scene, ball_scene, place, render
+from colorlab.world.scene import Lighting, Obj, Scene, ball_scene, place, render
 
 
 def shares(rng, r):

@@ -7,7 +7,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from colorlab import Follower, FollowerConfig, Reason, overlay
-from colorlab.lecture import lecture_callback
+from colorlab.tools.lecture import lecture_callback
 
 COLORS = ["red", "green", "blue", "yellow"]
 

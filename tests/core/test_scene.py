@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from colorlab import PRESETS, color_mask, largest_blob, to_hsv
-from colorlab.scene import (
+from colorlab.world.scene import (
     OBJECT_HUES,
     Camera,
     Lighting,

@@ -220,7 +220,7 @@ def frame_fields(color: str = "red", bearing_deg: float = 20.0, distance_m: floa
     the benchmark use 640x480.
     """
     from colorlab import image_to_msg_fields
-    from colorlab.scene import Camera, Lighting, Scene, ball_scene, render
+    from colorlab.world.scene import Camera, Lighting, Scene, ball_scene, render
 
     cam = Camera(size[0], size[1], upside_down=True)
     if color is None:

@@ -5,7 +5,7 @@
 
 The camera is the lecture's: mounted upside down, so the default FollowerConfig (image_flip
 'both') sees the world upright. Distances are from the camera to the target's centre, as in
-colorlab.scene; bearings are positive to the left.
+colorlab.world.scene; bearings are positive to the left.
 
 Latency default, 0.15 s: the lecture runs the node on the remote PC, so every frame crosses
 Wi-Fi. A 640x480 rgb8 frame is 0.92 MB; at the 50-100 Mbit/s a Raspberry Pi's Wi-Fi sustains
@@ -25,10 +25,10 @@ from typing import Any
 import cv2
 import numpy as np
 
-from .config import FollowerConfig
-from .control import MAX_ANGULAR_Z, MAX_LINEAR_X, STOP, Command
-from .follower import Follower, Reason, Step
-from .safety import FrameWatchdog, truncate_like_turtlebot3
+from ..config import FollowerConfig
+from ..control import MAX_ANGULAR_Z, MAX_LINEAR_X, STOP, Command
+from ..follower import Follower, Reason, Step
+from ..safety import FrameWatchdog, truncate_like_turtlebot3
 from .scene import Camera, Lighting, Obj, Scene, render
 
 
@@ -191,7 +191,7 @@ def simulate(
     `policy`, if given, replaces the Follower: a function from a BGR frame to (linear_x,
     angular_z) or a Command (how the graded exercise drives a student's own follower).
     """
-    from .overlay import overlay
+    from ..overlay import overlay
 
     cfg = (config or FollowerConfig()).validate()
     sc = scenario or Scenario()

@@ -6,9 +6,9 @@ from collections import Counter
 from dataclasses import dataclass
 from pathlib import Path
 
-from .config import FollowerConfig
-from .data import frames_from_bag
-from .follower import Follower
+from ..config import FollowerConfig
+from ..follower import Follower
+from ..world.data import frames_from_bag
 
 
 @dataclass(frozen=True)

@@ -14,9 +14,9 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
-from .config import FollowerConfig
-from .data import Sample
-from .follower import Follower
+from ..config import FollowerConfig
+from ..follower import Follower
+from ..world.data import Sample
 
 
 @dataclass(frozen=True)

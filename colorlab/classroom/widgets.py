@@ -13,10 +13,10 @@ from pathlib import Path
 import cv2
 import numpy as np
 
-from .blobs import Blob, clean_mask, largest_blob
-from .calibrate import range_from_roi
-from .color import HUE_MAX, PRESETS, HSVRange, color_mask, to_hsv
-from .config import FollowerConfig
+from ..blobs import Blob, clean_mask, largest_blob
+from ..calibrate import range_from_roi
+from ..color import HUE_MAX, PRESETS, HSVRange, color_mask, to_hsv
+from ..config import FollowerConfig
 
 DISPLAY_WIDTH = 320
 
@@ -116,7 +116,7 @@ def _range_of(spec: str | HSVRange) -> HSVRange:
 class HSVTuner:
     """Six sliders (hue 0-179, wrap shown plainly), the mask and the chosen blob, live.
 
-    >>> from colorlab.scene import ball_scene, render
+    >>> from colorlab.world.scene import ball_scene, render
     >>> t = HSVTuner({"ball": render(ball_scene("red", 0.8, 0.0)).image})   # doctest: +SKIP
     >>> t.show()                                                            # doctest: +SKIP
     """

@@ -9,8 +9,8 @@ from dataclasses import replace
 import cv2
 import numpy as np
 
-from .config import FollowerConfig
-from .follower import Follower
+from ..config import FollowerConfig
+from ..follower import Follower
 from .lecture import lecture_callback
 
 
@@ -66,7 +66,7 @@ def same_choice(frames: Sequence[np.ndarray], a: Follower, b: Follower, tol_px: 
 def sample_frames() -> list[np.ndarray]:
     """The synthetic sample images at 640x480, or generated frames if sample_images/ is absent."""
     try:
-        from .data import load_samples
+        from ..world.data import load_samples
 
         frames = [s.image for s in load_samples(source="synthetic")]
     except ValueError:
@@ -75,8 +75,8 @@ def sample_frames() -> list[np.ndarray]:
 
 
 def render_fps(size: tuple[int, int], n: int = 10) -> float:
-    """Frames per second of colorlab.scene for a ball and three clutter objects."""
-    from .scene import Camera, Obj, ball_scene, place, render
+    """Frames per second of colorlab.world.scene for a ball and three clutter objects."""
+    from ..world.scene import Camera, Obj, ball_scene, place, render
 
     scene = ball_scene("red", 1.0, 10.0).with_objects(
         Obj("cube", "blue", *place(1.5, -12), 0.06, role="clutter"),
@@ -144,7 +144,7 @@ def report(r: dict[str, float]) -> str:
 def tuner_ms(frames: Sequence[np.ndarray], repeats: int = 3) -> float | None:
     """Milliseconds per HSV-tuner slider change at the frames' size (None without ipywidgets)."""
     try:
-        from .widgets import HSVTuner
+        from ..classroom.widgets import HSVTuner
     except ImportError:
         return None
     try:
@@ -162,8 +162,8 @@ def tuner_ms(frames: Sequence[np.ndarray], repeats: int = 3) -> float | None:
 
 def sim_speed(duration_s: float = 30.0) -> list[tuple[str, float, float]]:
     """(setting, wall seconds, simulated seconds per wall second) for a full-length run."""
-    from .scene import Camera
-    from .sim import Burger, Scenario, simulate
+    from ..world.scene import Camera
+    from ..world.sim import Burger, Scenario, simulate
 
     out = []
     for label, cam, scale in (("640x480, rendered at 320x240 (default)", Camera(upside_down=True), 0.5),

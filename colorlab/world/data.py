@@ -18,13 +18,13 @@ from typing import Any
 import cv2
 import numpy as np
 
-from .rosimg import image_from_msg, image_to_msg_fields
+from ..rosimg import image_from_msg, image_to_msg_fields
 
 
 def samples_dir() -> Path:
     """sample_images/ of this checkout, or $COLORLAB_SAMPLES."""
     env = os.environ.get("COLORLAB_SAMPLES")
-    return Path(env) if env else Path(__file__).resolve().parent.parent / "sample_images"
+    return Path(env) if env else Path(__file__).resolve().parents[2] / "sample_images"
 
 
 # --- image files --------------------------------------------------------------------------------

@@ -8,7 +8,7 @@ from typing import Any
 
 import numpy as np
 
-from .sim import SimResult
+from ..world.sim import SimResult
 
 
 def _plt():

@@ -125,7 +125,7 @@ def check_camera(topic: str = "/camera/image_raw", listen_s: float = 3.0,
         if not got:
             return Check("camera topic", False, f"{topic} exists but sent nothing in {listen_s:.0f} s",
                          "is the camera driver running? ros2 topic hz " + topic)
-        from .rosimg import bytes_per_pixel, image_from_msg
+        from ..rosimg import bytes_per_pixel, image_from_msg
 
         m = got[-1][1]
         rate = (len(got) - 1) / (got[-1][0] - got[0][0]) if len(got) > 1 else 0.0

@@ -9,7 +9,7 @@ from collections.abc import Sequence
 
 import cv2
 
-from .config import FollowerConfig
+from ..config import FollowerConfig
 
 
 def _param(text: str) -> tuple[str, object]:
@@ -34,9 +34,9 @@ def config_from_args(args: argparse.Namespace, **extra: object) -> FollowerConfi
 
 
 def cmd_detect(args: argparse.Namespace) -> int:
-    from .data import read_image
-    from .follower import Follower
-    from .overlay import overlay
+    from ..follower import Follower
+    from ..overlay import overlay
+    from ..world.data import read_image
 
     frame = read_image(args.image)
     step = Follower(config_from_args(args)).step(frame)
@@ -72,7 +72,6 @@ def cmd_detect(args: argparse.Namespace) -> int:
 
 def cmd_bench(args: argparse.Namespace) -> int:
     from . import bench
-
     print(bench.report(bench.run(repeats=args.repeats)))
     if args.sim:
         print("simulator, a 30 s scenario (red ball 1.5 m at 20 degrees), run to the end:")
@@ -82,7 +81,7 @@ def cmd_bench(args: argparse.Namespace) -> int:
 
 
 def cmd_evaluate(args: argparse.Namespace) -> int:
-    from .data import load_samples
+    from ..world.data import load_samples
     from .evaluate import evaluate, format_table, summarize
 
     samples = load_samples(color=args.color, tags=args.tag, source=args.source)
@@ -102,7 +101,7 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
 
 
 def cmd_sim(args: argparse.Namespace) -> int:
-    from .sim import Scenario, simulate
+    from ..world.sim import Scenario, simulate
 
     scenario = Scenario(target_color=args.color, distance_m=args.distance, bearing_deg=args.bearing,
                         radius_m=args.radius)
@@ -120,8 +119,7 @@ def cmd_sim(args: argparse.Namespace) -> int:
     for k, v in result.metrics.as_dict().items():
         print(f"{k:>18}: {v if not isinstance(v, float) else round(v, 3)}")
     if args.out:
-        from . import plots
-
+        from ..classroom import plots
         if args.out.endswith(".html"):
             html = plots.animation_html(result)
             with open(args.out, "w") as fh:
@@ -138,7 +136,6 @@ def cmd_sim(args: argparse.Namespace) -> int:
 
 def cmd_preflight(args: argparse.Namespace) -> int:
     from . import preflight
-
     checks = preflight.run(camera=not args.no_camera, topic=args.topic, listen_s=args.listen)
     for c in checks:
         print(c.line())
@@ -149,7 +146,6 @@ def cmd_preflight(args: argparse.Namespace) -> int:
 
 def cmd_replay(args: argparse.Namespace) -> int:
     from . import replay
-
     cfg = config_from_args(args)
     rows = replay.replay(args.bag, cfg, args.topic)
     if args.table:
@@ -169,10 +165,9 @@ def cmd_replay(args: argparse.Namespace) -> int:
 
 
 def cmd_grade(args: argparse.Namespace) -> int:
-    from . import grading
-
+    import colorlab_grading as grading
     if args.action == "check":
-        from .checking import check_my_work
+        from ..classroom.answers import check_my_work
 
         results = check_my_work(args.target)
         return 0 if results and all(r.passed for r in results) else 1

@@ -30,8 +30,8 @@ from pathlib import Path
 
 import nbformat
 
-ROOT = Path(__file__).resolve().parent.parent
-COURSE = ROOT / "grading"
+COURSE = Path(__file__).resolve().parent.parent     # grading/, the course root this package lives in
+ROOT = COURSE.parent
 EXERCISES = ROOT / "exercises"
 _ID = re.compile(r"^[A-Za-z0-9_.-]{1,64}$")
 

@@ -1,0 +1,61 @@
+"""Old import paths (colorlab 0.1's flat layout), kept working for one release.
+
+`from colorlab.scene import render` still works and returns the module now at
+colorlab.world.scene, with a DeprecationWarning naming the new path. Removed in 0.3.
+"""
+
+from __future__ import annotations
+
+import importlib
+import importlib.abc
+import importlib.util
+import sys
+import warnings
+from types import ModuleType
+
+MOVED = {
+    "colorlab.scene": "colorlab.world.scene",
+    "colorlab.sim": "colorlab.world.sim",
+    "colorlab.data": "colorlab.world.data",
+    "colorlab.widgets": "colorlab.classroom.widgets",
+    "colorlab.plots": "colorlab.classroom.plots",
+    "colorlab.checking": "colorlab.classroom.answers",
+    "colorlab.cli": "colorlab.tools.cli",
+    "colorlab.bench": "colorlab.tools.bench",
+    "colorlab.preflight": "colorlab.tools.preflight",
+    "colorlab.replay": "colorlab.tools.replay",
+    "colorlab.evaluate": "colorlab.tools.evaluate",
+    "colorlab.lecture": "colorlab.tools.lecture",
+    "colorlab.grading": "colorlab_grading",
+}
+"""old module name -> where it lives now"""
+
+
+def moved(old: str) -> ModuleType:
+    """Import the module that `old` names now, warning once that the path is deprecated."""
+    new = MOVED[old]
+    warnings.warn(f"{old} has moved to {new}; the old path goes away in colorlab 0.3",
+                  DeprecationWarning, stacklevel=3)
+    module = importlib.import_module(new)
+    sys.modules[old] = module
+    return module
+
+
+class _Finder(importlib.abc.MetaPathFinder, importlib.abc.Loader):
+    """Resolves an old module name to the module object at its new place."""
+
+    def find_spec(self, fullname, path=None, target=None):  # noqa: ANN001 - importlib's protocol
+        if fullname in MOVED:
+            return importlib.util.spec_from_loader(fullname, self)
+        return None
+
+    def create_module(self, spec):  # noqa: ANN001
+        return moved(spec.name)
+
+    def exec_module(self, module) -> None:  # noqa: ANN001 - already executed at its new path
+        pass
+
+
+def install() -> None:
+    if not any(isinstance(f, _Finder) for f in sys.meta_path):
+        sys.meta_path.append(_Finder())

@@ -1,0 +1,1 @@
+../../../colorlab/__init__.py
