@@ -19,7 +19,7 @@ MOVED = {
     "colorlab.data": "colorlab.world.data",
     "colorlab.widgets": "colorlab.classroom.widgets",
     "colorlab.plots": "colorlab.classroom.plots",
-    "colorlab.checking": "colorlab.classroom.answers",
+    "colorlab.checking": "colorlab.classroom.answers colorlab.classroom.checkwork",
     "colorlab.cli": "colorlab.tools.cli",
     "colorlab.bench": "colorlab.tools.bench",
     "colorlab.preflight": "colorlab.tools.preflight",
@@ -28,15 +28,21 @@ MOVED = {
     "colorlab.lecture": "colorlab.tools.lecture",
     "colorlab.grading": "colorlab_grading",
 }
-"""old module name -> where it lives now"""
+"""old module name -> where it lives now (two names: it was split)"""
 
 
 def moved(old: str) -> ModuleType:
     """Import the module that `old` names now, warning once that the path is deprecated."""
     new = MOVED[old]
-    warnings.warn(f"{old} has moved to {new}; the old path goes away in colorlab 0.3",
+    warnings.warn(f"{old} has moved to {' and '.join(new.split())}; the old path goes away in colorlab 0.3",
                   DeprecationWarning, stacklevel=3)
-    module = importlib.import_module(new)
+    parts = [importlib.import_module(n) for n in new.split()]
+    if len(parts) == 1:
+        module = parts[0]
+    else:                                   # one old module split in two: a view of both
+        module = ModuleType(old, f"{old}: moved to {' and '.join(new.split())}")
+        for part in parts:
+            module.__dict__.update({k: v for k, v in vars(part).items() if not k.startswith("__")})
     sys.modules[old] = module
     return module
 

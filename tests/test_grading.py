@@ -8,7 +8,7 @@ import colorlab_grading as grading
 import nbformat
 import pytest
 
-from colorlab.classroom.answers import check_notebook
+from colorlab.classroom.checkwork import check_notebook
 
 EXERCISES = grading.EXERCISES
 ASSIGNMENTS = sorted(p.name for p in EXERCISES.iterdir() if p.is_dir())

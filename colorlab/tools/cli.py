@@ -167,7 +167,7 @@ def cmd_replay(args: argparse.Namespace) -> int:
 def cmd_grade(args: argparse.Namespace) -> int:
     import colorlab_grading as grading
     if args.action == "check":
-        from ..classroom.answers import check_my_work
+        from ..classroom.checkwork import check_my_work
 
         results = check_my_work(args.target)
         return 0 if results and all(r.passed for r in results) else 1
