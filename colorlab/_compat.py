@@ -13,6 +13,8 @@ import sys
 import warnings
 from types import ModuleType
 
+__all__ = ["install", "MOVED", "moved"]
+
 MOVED = {
     "colorlab.scene": "colorlab.world.scene",
     "colorlab.sim": "colorlab.world.sim",

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
+__all__ = ["check_bgr", "check_hsv", "check_mask"]
+
 
 def _describe(a: object) -> str:
     if a is None:

@@ -9,6 +9,8 @@ import numpy as np
 
 from ._validate import check_mask
 
+__all__ = ["Blob", "clean_mask", "find_contours", "largest_blob", "largest_contour", "measure"]
+
 
 @dataclass(frozen=True)
 class Blob:

@@ -13,6 +13,8 @@ import numpy as np
 from ._validate import check_bgr
 from .color import HUE_MAX, HSVRange, to_hsv
 
+__all__ = ["range_from_roi"]
+
 _BINS = 180
 _SV_STEP = 8
 

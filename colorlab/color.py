@@ -15,9 +15,16 @@ import numpy as np
 
 from ._validate import check_bgr, check_hsv
 
+__all__ = [
+    "color_mask", "ColorSpec", "HSV_LIMITS", "HSVRange", "HUE_MAX", "PRESETS", "resolve", "to_hsv",
+]
+
 HUE_MAX = 179
 """Largest hue OpenCV produces for 8-bit images (0-179). 180 is accepted as an upper bound, as
 the lecture writes it, and selects exactly what 179 selects."""
+
+HSV_LIMITS = (HUE_MAX + 1, 255, 255)
+"""The largest h, s, v a range may name (h 180 as the lecture writes it; s and v 0-255)."""
 
 
 def _triple(value: Sequence[int], what: str) -> tuple[int, int, int]:
@@ -28,7 +35,7 @@ def _triple(value: Sequence[int], what: str) -> tuple[int, int, int]:
     if len(items) != 3:
         raise ValueError(f"{what}: expected three numbers (h, s, v), got {value!r}")
     out = []
-    for v, label, top in zip(items, "hsv", (180, 255, 255), strict=True):
+    for v, label, top in zip(items, "hsv", HSV_LIMITS, strict=True):
         if isinstance(v, bool) or not float(v).is_integer():
             raise ValueError(f"{what}: {label}={v!r} must be a whole number")
         iv = int(v)

@@ -14,10 +14,19 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
-from .color import PRESETS, HSVRange, resolve
+from .color import HSV_LIMITS, PRESETS, HSVRange, resolve
 from .control import MAX_ANGULAR_Z, MAX_LINEAR_X
 
-FLIPS = ("none", "horizontal", "vertical", "both")
+__all__ = [
+    "CAMERA_TOPIC", "COLORS", "DEBUG_MODES", "FLIPS", "FollowerConfig", "launch_overrides",
+    "ParamSpec", "READ_ONLY", "read_params_file",
+]
+
+FLIPS = {"none": None, "horizontal": 1, "vertical": 0, "both": -1}
+"""image_flip's names and their cv2.flip codes. The lecture's camera is mounted upside down, so
+it turns frames by 180 degrees (code -1, both axes) first; 'none' is for an upright camera."""
+CAMERA_TOPIC = "/camera/image_raw"
+"""turtlebot3_bringup's camera topic: the lecture's image_topic, and the default of every tool."""
 DEBUG_MODES = ("auto", "always", "never")
 COLORS = (*PRESETS, "custom")
 
@@ -68,7 +77,7 @@ class FollowerConfig:
     """
 
     # --- the lecture's nine -------------------------------------------------------------------
-    image_topic: str = _p("/camera/image_raw", "camera topic to follow", lecture=True)
+    image_topic: str = _p(CAMERA_TOPIC, "camera topic to follow", lecture=True)
     cmd_vel_topic: str = _p("/cmd_vel", "velocity command topic", lecture=True)
     target_color: str = _p("red", "color preset to follow, or 'custom' for custom_hsv_*",
                            choices=COLORS, lecture=True)
@@ -88,7 +97,7 @@ class FollowerConfig:
     custom_hsv_upper: tuple = _p((10, 255, 255),
                                  "upper (h, s, v) for target_color custom; a lower h above it wraps")
     image_flip: str = _p("both", "flip before processing; 'both' is the lecture's 180-degree turn",
-                         choices=FLIPS)
+                         choices=tuple(FLIPS))
     turn_sign: int = _p(1, "1: angular.z = -gain*error_x as in the lecture; -1 reverses it",
                         choices=(1, -1))
     frame_timeout: float = _p(0.5, "stop if no frame arrives for this long, s", low=0.05, high=10.0)
@@ -146,7 +155,7 @@ class FollowerConfig:
     def validate(self) -> FollowerConfig:
         """Return self if every field is allowed, else raise ValueError naming the field."""
         for p in self.params():
-            _check(p, getattr(self, p.name))
+            _validate_field(p, getattr(self, p.name))
         if self.stop_area <= self.min_area:
             raise ValueError(
                 f"stop_area={self.stop_area} must be greater than min_area={self.min_area}: "
@@ -184,11 +193,43 @@ READ_ONLY = ("image_topic", "cmd_vel_topic")
 """Parameters the node reads once at start (changing a topic means restarting the node)."""
 
 
-def launch_overrides(values: Mapping[str, str]) -> dict[str, Any]:
+def read_params_file(path: str, node_name: str = "color_follower_node") -> dict[str, Any]:
+    """The values a ROS 2 parameters file gives this node: its '/**' section, then its own
+    (as rclpy applies them). Needs PyYAML, which ROS installs; the library itself does not."""
+    import yaml
+
+    try:
+        with open(path, encoding="utf-8") as fh:
+            doc = yaml.safe_load(fh)
+    except OSError as exc:
+        raise ValueError(f"params file {path}: {exc.strerror}") from None
+    except yaml.YAMLError as exc:
+        raise ValueError(f"params file {path} is not valid YAML: {exc}") from None
+    if not isinstance(doc, dict):
+        raise ValueError(f"params file {path}: expected '{node_name}: ros__parameters: ...' at the top")
+    out: dict[str, Any] = {}
+    for key in ("/**", node_name, "/" + node_name):
+        if key not in doc:
+            continue
+        section = doc[key]
+        params = section.get("ros__parameters") if isinstance(section, dict) else None
+        if not isinstance(params, dict):
+            raise ValueError(f"params file {path}: '{key}' has no 'ros__parameters' mapping")
+        out.update(params)
+    return out
+
+
+def launch_overrides(values: Mapping[str, str], base: Mapping[str, Any] | None = None) -> dict[str, Any]:
     """Typed parameters from launch-argument text; empty text means 'not given' (keep the yaml).
+
+    The overrides are checked together with `base`, the params file's values (read_params_file),
+    since that is the config the node will run with: `min_area:=20000` is refused when the file
+    sets stop_area 18000, and accepted when it sets 30000.
 
     >>> launch_overrides({"stop_area": "12000", "target_color": "blue", "linear_speed": ""})
     {'stop_area': 12000, 'target_color': 'blue'}
+    >>> launch_overrides({"min_area": "20000"}, base={"stop_area": 30000})
+    {'min_area': 20000}
     """
     cast = {"str": str, "int": int, "float": float}
     out: dict[str, Any] = {}
@@ -200,7 +241,15 @@ def launch_overrides(values: Mapping[str, str]) -> dict[str, Any]:
             out[name] = cast[spec.kind](text)
         except (KeyError, ValueError):
             raise ValueError(f"{name}:={text!r}: expected {spec.allowed()}") from None
-    FollowerConfig().replace(**out)          # a typo is reported at launch, not as a silent stop
+    try:
+        start = FollowerConfig.from_mapping(base or {})
+    except ValueError as exc:
+        raise ValueError(f"the params file: {exc}") from None
+    try:
+        start.replace(**out)                 # a typo is reported at launch, not as a silent stop
+    except ValueError as exc:
+        given = ", ".join(f"{k}:={values[k]}" for k in out)
+        raise ValueError(f"{given}: {exc}") from None
     return out
 
 
@@ -234,13 +283,13 @@ def _coerce(p: ParamSpec, value: Any) -> Any:
     return value
 
 
-def _check(p: ParamSpec, value: Any) -> None:
+def _validate_field(p: ParamSpec, value: Any) -> None:
     where = f"{p.name}={value!r}"
     if p.kind == "int3":
         if (not isinstance(value, (tuple, list)) or len(value) != 3
                 or not all(isinstance(v, int) and not isinstance(v, bool) for v in value)):
             raise ValueError(f"{where}: expected {p.allowed()}")
-        for v, top in zip(value, (180, 255, 255), strict=True):
+        for v, top in zip(value, HSV_LIMITS, strict=True):
             if not 0 <= v <= top:
                 raise ValueError(f"{where}: expected {p.allowed()}")
         return

@@ -5,6 +5,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+__all__ = ["clamp", "Command", "drive", "MAX_ANGULAR_Z", "MAX_LINEAR_X", "steer", "STOP"]
+
 MAX_LINEAR_X = 0.22
 """TurtleBot3 Burger's top linear speed, m/s."""
 MAX_ANGULAR_Z = 2.84

@@ -17,12 +17,10 @@ import numpy as np
 from ._validate import check_bgr
 from .blobs import Blob, clean_mask, largest_contour, measure
 from .color import color_mask, to_hsv
-from .config import FollowerConfig
+from .config import FLIPS, FollowerConfig
 from .control import STOP, Command, drive, steer
 
-# cv2.flip codes. The lecture's camera is mounted upside down, so it turns frames by 180 degrees
-# (flip code -1, both axes) before anything else; 'none' is for a camera mounted upright.
-FLIP_CODES = {"horizontal": 1, "vertical": 0, "both": -1}
+__all__ = ["Follower", "orient", "Reason", "Step"]
 
 
 class Reason(str, Enum):
@@ -72,8 +70,16 @@ class Step:
 
 
 def orient(frame: np.ndarray, flip: str) -> np.ndarray:
-    """The frame turned the way the config says (a no-op view for 'none')."""
-    code = FLIP_CODES.get(flip)
+    """The frame turned the way image_flip says: 'none' (the frame itself), 'horizontal',
+    'vertical' or 'both' (the lecture's 180-degree turn). ValueError for any other name.
+
+    >>> orient(np.arange(4, dtype=np.uint8).reshape(2, 2), "both").tolist()
+    [[3, 2], [1, 0]]
+    """
+    try:
+        code = FLIPS[flip]
+    except (KeyError, TypeError):
+        raise ValueError(f"unknown flip {flip!r}; use one of {', '.join(FLIPS)}") from None
     return frame if code is None else cv2.flip(frame, code)
 
 

@@ -7,6 +7,8 @@ import numpy as np
 
 from .follower import Step
 
+__all__ = ["overlay"]
+
 GREEN, RED, BLUE, YELLOW = (0, 255, 0), (0, 0, 255), (255, 0, 0), (0, 255, 255)
 
 

@@ -15,7 +15,9 @@ import numpy as np
 
 from ._validate import check_bgr
 
-# encoding -> (bytes per pixel, decoder to BGR from an (h, w, bytes-per-pixel) uint8 array)
+__all__ = ["bytes_per_pixel", "ENCODINGS", "image_from_msg", "image_to_msg_fields", "MAX_PIXELS"]
+
+# encoding -> bytes per pixel, for every encoding image_from_msg decodes
 _CHANNELS = {
     "bgr8": 3, "rgb8": 3, "bgra8": 4, "rgba8": 4, "mono8": 1, "8UC1": 1, "8UC3": 3,
     "mono16": 2, "16UC1": 2,
@@ -48,13 +50,11 @@ def image_from_msg(msg: Any) -> np.ndarray:
     """
     enc = str(_field(msg, "encoding"))
     h, w, step = (int(_field(msg, n)) for n in ("height", "width", "step"))
-    if enc not in _CHANNELS:
-        raise ValueError(f"unsupported image encoding {enc!r}; supported: {', '.join(ENCODINGS)}")
+    bpp = bytes_per_pixel(enc)
     if h <= 0 or w <= 0:
         raise ValueError(f"image has zero size ({w}x{h})")
     if h * w > MAX_PIXELS:
         raise ValueError(f"image of {w}x{h} is larger than {MAX_PIXELS} pixels; refusing it")
-    bpp = _CHANNELS[enc]
     if enc in ("yuv422", "uyvy", "yuv422_yuy2", "yuyv") and w % 2:
         raise ValueError(f"{enc} needs an even width, got {w}")
     if step < w * bpp:
@@ -110,8 +110,7 @@ def image_to_msg_fields(img: np.ndarray, encoding: str = "bgr8", padding: int = 
     `padding` extra bytes end every row (step = width*bpp + padding), as some drivers do.
     Assign the result with `for k, v in fields.items(): setattr(msg, k, v)`.
     """
-    if encoding not in _CHANNELS:
-        raise ValueError(f"unsupported image encoding {encoding!r}; supported: {', '.join(ENCODINGS)}")
+    bytes_per_pixel(encoding)                # refuses an unknown encoding
     if padding < 0:
         raise ValueError(f"padding must be >= 0, got {padding}")
     mono = encoding in ("mono8", "8UC1", "mono16", "16UC1")

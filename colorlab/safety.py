@@ -7,6 +7,8 @@ import math
 
 from .control import STOP, Command
 
+__all__ = ["FrameWatchdog", "truncate_like_turtlebot3"]
+
 
 class FrameWatchdog:
     """Says when no frame has arrived for longer than `timeout` seconds.

@@ -51,3 +51,20 @@ def test_detect_cli_json(capsys, tmp_path):
     assert out_png.stat().st_size > 1000
     assert main(["detect", str(tmp_path / "none.png")]) == 2
     assert "no such image" in capsys.readouterr().err
+
+
+def test_detect_reports_the_color_it_follows_whichever_way_it_was_chosen(capsys):
+    """`-p target_color=blue` follows blue, and says blue (it used to say the --color default, red)."""
+    s = load_samples(tags="basic", color="blue")[0]
+    assert main(["detect", str(s.path), "-p", "target_color=blue", "--json"]) == 0
+    by_param = json.loads(capsys.readouterr().out)
+    assert main(["detect", str(s.path), "--color", "blue", "--json"]) == 0
+    by_option = json.loads(capsys.readouterr().out)
+    assert by_param["target_color"] == by_option["target_color"] == "blue"
+    assert by_param["centroid"] == by_option["centroid"] and by_param["reason"] == "tracking"
+    assert main(["detect", str(s.path), "-p", "target_color=blue"]) == 0
+    assert ": tracking: blue at (" in capsys.readouterr().out
+    assert main(["detect", str(s.path)]) == 0                      # default red: the blue ball is not it
+    assert ": no target: red nothing" in capsys.readouterr().out
+    assert main(["detect", str(s.path), "--color", "red", "-p", "target_color=blue"]) == 2
+    assert "disagree" in capsys.readouterr().err

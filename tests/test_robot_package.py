@@ -169,3 +169,38 @@ def test_installed_node_module_imports_from_the_install_space(workspace, tmp_pat
                          capture_output=True, text=True, timeout=120)
     assert run.returncode == 0, run.stderr
     assert run.stdout.strip() == "ColorFollowerNode"
+
+
+def test_launch_overrides_are_checked_against_the_params_file_not_the_defaults(tmp_path):
+    """min_area:=20000 is fine when the file sets stop_area 30000, refused with the default 18000."""
+    from colorlab.config import read_params_file
+    big = tmp_path / "big.yaml"
+    big.write_text("color_follower_node:\n  ros__parameters:\n    stop_area: 30000\n")
+    base = read_params_file(str(big))
+    assert base == {"stop_area": 30000}
+    assert launch_overrides({"min_area": "20000", "stop_area": ""}, base=base) == {"min_area": 20000}
+    with pytest.raises(ValueError, match=r"min_area:=20000: stop_area=18000 must be greater than min_area"):
+        launch_overrides({"min_area": "20000"}, base=read_params_file(str(PKG / "config" / "params.yaml")))
+    both = tmp_path / "both.yaml"     # '/**' applies first, the node's own section wins
+    both.write_text("/**:\n  ros__parameters:\n    stop_area: 25000\n    min_area: 900\n"
+                    "color_follower_node:\n  ros__parameters:\n    stop_area: 26000\n")
+    assert read_params_file(str(both)) == {"stop_area": 26000, "min_area": 900}
+
+
+@pytest.mark.parametrize("text,problem", [
+    (None, "No such file"),
+    ("color_follower_node: [1, 2\n", "not valid YAML"),
+    ("- 1\n- 2\n", "expected 'color_follower_node: ros__parameters"),
+    ("color_follower_node:\n  stop_area: 1\n", "has no 'ros__parameters'"),
+])
+def test_a_broken_params_file_is_named_with_its_problem(tmp_path, text, problem):
+    from colorlab.config import read_params_file
+    path = tmp_path / "p.yaml"
+    if text is not None:
+        path.write_text(text)
+    with pytest.raises(ValueError, match=problem):
+        read_params_file(str(path))
+    if text is not None and "stop_area: 1" in text:
+        return
+    with pytest.raises(ValueError):
+        launch_overrides({}, base=read_params_file(str(path)))

@@ -10,6 +10,11 @@ import numpy as np
 
 from ..world.sim import SimResult
 
+__all__ = [
+    "animate", "animation_html", "plot_path", "plot_signals", "plot_sweep", "show_images",
+    "summary_figure",
+]
+
 
 def _plt():
     # headless (tests, CI) matplotlib falls back to Agg by itself; in JupyterLab it draws inline

@@ -18,6 +18,11 @@ from ..calibrate import range_from_roi
 from ..color import HUE_MAX, PRESETS, HSVRange, color_mask, to_hsv
 from ..config import FollowerConfig
 
+__all__ = [
+    "calibration_views", "Calibrator", "DISPLAY_WIDTH", "draw_blob", "HSVTuner", "hue_strip",
+    "params_for", "SimPlayer", "tuner_views", "write_params",
+]
+
 DISPLAY_WIDTH = 320
 
 

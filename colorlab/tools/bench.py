@@ -13,6 +13,11 @@ from ..config import FollowerConfig
 from ..follower import Follower
 from .lecture import lecture_callback
 
+__all__ = [
+    "bench_frames", "render_fps", "report", "run", "same_choice", "sample_frames", "sim_speed",
+    "time_per_frame", "tuner_ms",
+]
+
 
 def bench_frames(n: int = 24, size: tuple[int, int] = (480, 640), seed: int = 0) -> list[np.ndarray]:
     """Frames like the robot's: textured floor, a red ball somewhere, clutter, sensor noise."""

@@ -9,7 +9,12 @@ from collections.abc import Sequence
 
 import cv2
 
-from ..config import FollowerConfig
+from ..config import CAMERA_TOPIC, FLIPS, FollowerConfig
+
+__all__ = [
+    "build_parser", "cmd_bench", "cmd_detect", "cmd_evaluate", "cmd_grade", "cmd_preflight",
+    "cmd_replay", "cmd_sim", "config_from_args", "main",
+]
 
 
 def _param(text: str) -> tuple[str, object]:
@@ -24,12 +29,21 @@ def _param(text: str) -> tuple[str, object]:
 
 
 def config_from_args(args: argparse.Namespace, **extra: object) -> FollowerConfig:
+    """The config a subcommand runs with: its defaults, then --color/--flip, then -p NAME=VALUE.
+
+    The report names what the config follows (cfg.target_color), never the --color default, so
+    `-p target_color=blue` is reported as blue; --color and -p target_color that disagree are refused.
+    """
     values: dict[str, object] = dict(extra)
-    if getattr(args, "color", None):
-        values["target_color"] = args.color
-    if getattr(args, "flip", None):
-        values["image_flip"] = args.flip
-    values.update(dict(getattr(args, "param", None) or []))
+    params = dict(getattr(args, "param", None) or [])
+    for opt, name in (("color", "target_color"), ("flip", "image_flip")):
+        given = getattr(args, opt, None)
+        if given is None:
+            continue
+        if name in params and params[name] != given:
+            raise ValueError(f"--{opt} {given} and -p {name}={params[name]} disagree; give one of them")
+        values[name] = given
+    values.update(params)
     return FollowerConfig.from_mapping(values)
 
 
@@ -39,12 +53,13 @@ def cmd_detect(args: argparse.Namespace) -> int:
     from ..world.data import read_image
 
     frame = read_image(args.image)
-    step = Follower(config_from_args(args)).step(frame)
+    cfg = config_from_args(args, image_flip="none")
+    step = Follower(cfg).step(frame)
     b = step.blob or step.candidate
     result = {
         "image": str(args.image),
         "size": [int(frame.shape[1]), int(frame.shape[0])],
-        "target_color": args.color,
+        "target_color": cfg.target_color,
         "reason": str(step.reason),
         "area": step.area,
         "centroid": [b.cx, b.cy] if b else None,
@@ -61,7 +76,7 @@ def cmd_detect(args: argparse.Namespace) -> int:
         print(json.dumps(result))
     else:
         where = f"at ({b.cx}, {b.cy}) area {b.area:.0f} px" if b else "nothing"
-        print(f"{args.image}: {step.reason}: {args.color} {where}")
+        print(f"{args.image}: {step.reason}: {cfg.target_color} {where}")
         c = step.command
         print(f"command: linear.x={c.linear_x:.3f} m/s angular.z={c.angular_z:.3f} rad/s"
               + (f" (error_x {step.error_x:+d} px)" if step.error_x is not None else ""))
@@ -103,16 +118,18 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
 def cmd_sim(args: argparse.Namespace) -> int:
     from ..world.sim import Scenario, simulate
 
-    scenario = Scenario(target_color=args.color, distance_m=args.distance, bearing_deg=args.bearing,
-                        radius_m=args.radius)
-    values = dict(args.param or [])
+    values = {}
     if args.gain is not None:
         values["angular_gain"] = args.gain
     if args.speed is not None:
         values["linear_speed"] = args.speed
     if args.stop_area is not None:
         values["stop_area"] = args.stop_area
-    cfg = FollowerConfig.from_mapping({"target_color": args.color, **values})
+    cfg = config_from_args(args, **values)
+    # the ball has the color the follower follows ('custom' has no ball color of its own)
+    ball = args.color or (cfg.target_color if cfg.target_color != "custom" else "red")
+    scenario = Scenario(target_color=ball, distance_m=args.distance, bearing_deg=args.bearing,
+                        radius_m=args.radius)
     want_frames = bool(args.out and args.out.endswith((".html", ".gif")))
     result = simulate(cfg, scenario, duration_s=args.duration, seed=args.seed,
                       latency_s=args.latency, keep_frames=6 if want_frames else 0)
@@ -200,8 +217,8 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("detect", help="what the follower sees in one image and what it would command")
     p.add_argument("image")
-    p.add_argument("--color", default="red", help="preset name (hue is OpenCV's 0-179) or 'custom'")
-    p.add_argument("--flip", default="none", choices=["none", "horizontal", "vertical", "both"],
+    p.add_argument("--color", help="preset name (hue is OpenCV's 0-179) or 'custom'; default red")
+    p.add_argument("--flip", choices=tuple(FLIPS),
                    help="photos are upright: 'none' (default); frames from the lecture's "
                         "upside-down camera: 'both'")
     p.add_argument("--param", "-p", action="append", type=_param, metavar="NAME=VALUE",
@@ -221,7 +238,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=cmd_evaluate)
 
     p = sub.add_parser("sim", help="run the follower in the closed-loop simulator and print the metrics")
-    p.add_argument("--color", default="red")
+    p.add_argument("--color", help="the ball's color and the followed preset; default red")
     p.add_argument("--distance", type=float, default=1.5, help="metres from the camera")
     p.add_argument("--bearing", type=float, default=20.0, help="degrees, left positive")
     p.add_argument("--radius", type=float, default=0.05, help="ball radius, m")
@@ -236,16 +253,16 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=cmd_sim)
 
     p = sub.add_parser("preflight", help="check ROS_DOMAIN_ID, RMW, numpy/cv_bridge and the camera topic")
-    p.add_argument("--topic", default="/camera/image_raw")
+    p.add_argument("--topic", default=CAMERA_TOPIC)
     p.add_argument("--listen", type=float, default=3.0, help="seconds to listen to the camera")
     p.add_argument("--no-camera", action="store_true", help="only the environment checks")
     p.set_defaults(func=cmd_preflight)
 
     p = sub.add_parser("replay", help="run the follower over a recorded ROS 2 bag")
     p.add_argument("bag", help="bag folder (sqlite3 .db3 or .mcap)")
-    p.add_argument("--topic", default="/camera/image_raw")
-    p.add_argument("--color", default="red")
-    p.add_argument("--flip", default="both", choices=["none", "horizontal", "vertical", "both"],
+    p.add_argument("--topic", default=CAMERA_TOPIC)
+    p.add_argument("--color", help="preset to follow; default red")
+    p.add_argument("--flip", choices=tuple(FLIPS),
                    help="default 'both': bags from the lecture's robot are upside down")
     p.add_argument("--param", "-p", action="append", type=_param, metavar="NAME=VALUE")
     p.add_argument("--table", action="store_true", help="print every frame's decision")

@@ -18,6 +18,8 @@ from ..config import FollowerConfig
 from ..follower import Follower
 from ..world.data import Sample
 
+__all__ = ["evaluate", "format_table", "Outcome", "Row", "score_sample", "summarize"]
+
 
 @dataclass(frozen=True)
 class Outcome:

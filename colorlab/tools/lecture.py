@@ -9,6 +9,8 @@ from __future__ import annotations
 import cv2
 import numpy as np
 
+__all__ = ["lecture_callback", "LECTURE_RANGES"]
+
 LECTURE_RANGES = {
     "red": [((0, 100, 80), (10, 255, 255)), ((170, 100, 80), (180, 255, 255))],
     "green": [((40, 80, 80), (85, 255, 255))],

@@ -12,6 +12,13 @@ import time
 from collections.abc import Mapping
 from dataclasses import dataclass
 
+from ..config import CAMERA_TOPIC
+
+__all__ = [
+    "Check", "check_camera", "check_domain", "check_localhost", "check_numpy", "check_opencv",
+    "check_rmw", "run",
+]
+
 
 @dataclass(frozen=True)
 class Check:
@@ -84,7 +91,7 @@ def check_opencv() -> Check:
     return Check("OpenCV", True, cv2.__version__)
 
 
-def check_camera(topic: str = "/camera/image_raw", listen_s: float = 3.0,
+def check_camera(topic: str = CAMERA_TOPIC, listen_s: float = 3.0,
                  discover_s: float = 5.0) -> Check:
     """Subscribe for a few seconds: the topic's type, encoding, size and rate."""
     try:
@@ -143,7 +150,7 @@ def check_camera(topic: str = "/camera/image_raw", listen_s: float = 3.0,
         rclpy.shutdown(context=context)
 
 
-def run(env: Mapping[str, str] | None = None, camera: bool = True, topic: str = "/camera/image_raw",
+def run(env: Mapping[str, str] | None = None, camera: bool = True, topic: str = CAMERA_TOPIC,
         listen_s: float = 3.0) -> list[Check]:
     env = os.environ if env is None else env
     checks = [check_domain(env), check_rmw(env), check_localhost(env), check_numpy(), check_opencv()]

@@ -6,9 +6,11 @@ from collections import Counter
 from dataclasses import dataclass
 from pathlib import Path
 
-from ..config import FollowerConfig
+from ..config import CAMERA_TOPIC, FollowerConfig
 from ..follower import Follower
 from ..world.data import frames_from_bag
+
+__all__ = ["plot", "replay", "ReplayRow", "summary"]
 
 
 @dataclass(frozen=True)
@@ -23,7 +25,7 @@ class ReplayRow:
 
 
 def replay(path: str | Path, config: FollowerConfig | None = None,
-           topic: str = "/camera/image_raw") -> list[ReplayRow]:
+           topic: str = CAMERA_TOPIC) -> list[ReplayRow]:
     """Run the Follower over every frame of `topic` in the bag, in order."""
     follower = Follower(config or FollowerConfig())
     rows: list[ReplayRow] = []

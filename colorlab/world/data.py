@@ -18,7 +18,13 @@ from typing import Any
 import cv2
 import numpy as np
 
+from ..config import CAMERA_TOPIC
 from ..rosimg import image_from_msg, image_to_msg_fields
+
+__all__ = [
+    "apply_orientation", "exif_orientation", "frames_from_bag", "load_annotations", "load_samples",
+    "read_image", "Sample", "samples_dir", "write_bag",
+]
 
 
 def samples_dir() -> Path:
@@ -191,7 +197,7 @@ def _rosbags():
     return Reader, Writer, StoragePlugin, get_typestore(Stores.ROS2_HUMBLE)
 
 
-def frames_from_bag(path: str | Path, topic: str = "/camera/image_raw") -> Iterator[tuple[int, np.ndarray]]:
+def frames_from_bag(path: str | Path, topic: str = CAMERA_TOPIC) -> Iterator[tuple[int, np.ndarray]]:
     """(timestamp ns, BGR frame) for every sensor_msgs/Image on `topic` of a ROS 2 bag
     (sqlite3 .db3 or .mcap), decoded by image_from_msg so encodings and padding are honoured."""
     Reader, _, _, store = _rosbags()
@@ -215,7 +221,7 @@ def frames_from_bag(path: str | Path, topic: str = "/camera/image_raw") -> Itera
         reader.close()
 
 
-def write_bag(frames: Iterable[np.ndarray], path: str | Path, topic: str = "/camera/image_raw",
+def write_bag(frames: Iterable[np.ndarray], path: str | Path, topic: str = CAMERA_TOPIC,
               rate_hz: float = 30.0, encoding: str = "rgb8", storage: str = "sqlite3",
               frame_id: str = "camera") -> int:
     """Write BGR frames as sensor_msgs/Image messages (rgb8 by default, like the robot's camera)

@@ -19,6 +19,11 @@ from functools import lru_cache
 import cv2
 import numpy as np
 
+__all__ = [
+    "ball_scene", "Camera", "FLOORS", "Lighting", "Obj", "OBJECT_HUES", "ObjectTruth", "paint",
+    "place", "Render", "render", "Scene", "SHAPES", "TEX", "TILE_M",
+]
+
 SHAPES = ("ball", "cube", "cylinder", "cone")
 FLOORS = ("wood", "carpet", "tiles", "concrete")
 

@@ -31,6 +31,11 @@ from ..follower import Follower, Reason, Step
 from ..safety import FrameWatchdog, truncate_like_turtlebot3
 from .scene import Camera, Lighting, Obj, Scene, render
 
+__all__ = [
+    "Burger", "camera_frame", "format_rows", "FrameLog", "Metrics", "Scenario", "SimResult",
+    "simulate", "sweep",
+]
+
 
 @dataclass(frozen=True)
 class Burger:

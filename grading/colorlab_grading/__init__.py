@@ -30,6 +30,12 @@ from pathlib import Path
 
 import nbformat
 
+__all__ = [
+    "autograde", "collect", "Collected", "COURSE", "Course", "course_at", "EXERCISES", "export",
+    "feedback", "hide_hidden_tests", "release", "ROOT", "sandbox_available", "StudentResult",
+    "summary",
+]
+
 COURSE = Path(__file__).resolve().parent.parent     # grading/, the course root this package lives in
 ROOT = COURSE.parent
 EXERCISES = ROOT / "exercises"

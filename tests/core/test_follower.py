@@ -117,3 +117,14 @@ def test_invalid_config_rejected_by_follower():
     with pytest.raises(ValueError, match="target_color"):
         f.config = FollowerConfig(target_color="pink")
     assert f.config.target_color == "red"
+
+
+def test_orient_refuses_an_unknown_flip_name_instead_of_doing_nothing():
+    from colorlab import orient
+    frame = np.arange(12, dtype=np.uint8).reshape(2, 2, 3)
+    assert orient(frame, "none") is frame
+    assert orient(frame, "both").tolist() == frame[::-1, ::-1].tolist()
+    assert orient(frame, "horizontal").tolist() == frame[:, ::-1].tolist()
+    for bad in ("Both", "180", "", None):
+        with pytest.raises(ValueError, match="unknown flip .*none, horizontal, vertical, both"):
+            orient(frame, bad)

@@ -8,7 +8,7 @@ import os
 
 from ament_index_python.packages import get_package_share_directory
 from colorlab import FollowerConfig
-from colorlab.config import launch_overrides
+from colorlab.config import launch_overrides, read_params_file
 from launch import LaunchDescription
 from launch.actions import DeclareLaunchArgument, OpaqueFunction
 from launch.substitutions import LaunchConfiguration
@@ -23,7 +23,8 @@ COMMON = ('target_color', 'linear_speed', 'angular_gain', 'min_area', 'stop_area
 def _node(context):
     values = {name: LaunchConfiguration(name).perform(context) for name in COMMON}
     params_file = LaunchConfiguration('params_file').perform(context)
-    changed = launch_overrides(values)
+    # checked against the params file the node will read, not against the defaults
+    changed = launch_overrides(values, base=read_params_file(params_file))
     return [Node(
         package='color_follower',
         executable='color_follower_node',
