@@ -36,9 +36,13 @@ def check_bgr(frame: object, name: str = "frame") -> np.ndarray:
 
 
 def check_hsv(hsv: object, name: str = "hsv") -> np.ndarray:
-    """Return `hsv` if it is an HxWx3 uint8 HSV image (hue 0-179), else raise ValueError."""
-    arr = check_bgr(hsv, name)
-    return arr
+    """Return `hsv` if it has an HSV image's shape and type (HxWx3 uint8), else raise ValueError.
+
+    Hue values are not checked: above 179 they cannot come from cv2.cvtColor, and color_mask
+    handles any byte by the same rule as cv2.inRange, so a test array of random bytes is masked
+    correctly; a check would cost a pass over every pixel of every call.
+    """
+    return check_bgr(hsv, name)
 
 
 def check_mask(mask: object, name: str = "mask") -> np.ndarray:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from functools import lru_cache
 
 import cv2
 import numpy as np
@@ -56,22 +57,94 @@ def clean_mask(mask: np.ndarray, kernel: int = 5, erode: int = 1, dilate: int = 
     k = _int_param(kernel, "kernel", 1, 99)
     e = _int_param(erode, "erode", 0, 50)
     d = _int_param(dilate, "dilate", 0, 50)
+    return clean_region(mask, square(k), e, d)[0]
+
+
+@lru_cache(maxsize=32)
+def square(k: int) -> np.ndarray:
+    """The k x k structuring element of ones (read-only, shared)."""
     se = np.ones((k, k), np.uint8)
-    out = cv2.erode(mask, se, iterations=e) if e else mask.copy()
-    return cv2.dilate(out, se, iterations=d) if d else out
+    se.setflags(write=False)
+    return se
+
+
+Region = tuple[int, int, int, int]
+"""(x0, y0, x1, y1): a window of a mask outside which every pixel is 0."""
+
+
+def _morph(mask: np.ndarray, se: np.ndarray, erode: int, dilate: int) -> np.ndarray:
+    out = cv2.erode(mask, se, iterations=erode) if erode else mask.copy()
+    return cv2.dilate(out, se, iterations=dilate) if dilate else out
+
+
+def _mirror(r: Region, width: int, height: int, code: int) -> Region:
+    x0, y0, x1, y1 = r
+    if code in (1, -1):
+        x0, x1 = width - x1, width - x0
+    if code in (0, -1):
+        y0, y1 = height - y1, height - y0
+    return x0, y0, x1, y1
+
+
+def clean_region(mask: np.ndarray, se: np.ndarray, erode: int, dilate: int,
+                 flip: int | None = None) -> tuple[np.ndarray, Region | None]:
+    """clean_mask without the checks, working only near the white pixels; optionally flipped.
+
+    Returns the cleaned mask (turned by cv2.flip code `flip` if given) and the window holding
+    all its white pixels (None when it is all black). Erosion and dilation of all-black pixels
+    stay black, so morphology on a window padded by more than the kernel's reach gives exactly
+    the full-frame result; and with an odd kernel, which is symmetric about its centre, it
+    commutes with flips, so only the small window needs turning, not the frame.
+    """
+    height, width = mask.shape
+    x, y, w, h = cv2.boundingRect(mask)
+    if w == 0:
+        return np.zeros_like(mask), None
+    k = max(se.shape)
+    if flip is not None and k % 2 == 0:
+        return clean_region(cv2.flip(mask, flip), se, erode, dilate)
+    pad = k * (erode + dilate) + 1
+    r = (max(0, x - pad), max(0, y - pad), min(width, x + w + pad), min(height, y + h + pad))
+    x0, y0, x1, y1 = r
+    if (x1 - x0) * (y1 - y0) > 0.6 * width * height:
+        out = _morph(mask, se, erode, dilate)
+        return (out, (0, 0, width, height)) if flip is None else (cv2.flip(out, flip), (0, 0, width, height))
+    part = _morph(mask[y0:y1, x0:x1], se, erode, dilate)
+    if flip is not None:
+        part = cv2.flip(part, flip)
+        x0, y0, x1, y1 = r = _mirror(r, width, height, flip)
+    out = np.zeros_like(mask)
+    out[y0:y1, x0:x1] = part
+    return out, r
 
 
 def find_contours(mask: np.ndarray) -> list[np.ndarray]:
     """Outer contours of the white regions (RETR_EXTERNAL: holes are ignored)."""
     mask = check_mask(mask)
+    return contours_in(mask, (0, 0, mask.shape[1], mask.shape[0]))
+
+
+def contours_in(mask: np.ndarray, region: Region | None) -> list[np.ndarray]:
+    """find_contours without the checks, looking only inside `region` (all black outside it).
+
+    The same contours, in the same order, as on the whole mask: findContours treats the image
+    edge as black, and a region's edge is black by its definition.
+    """
+    if region is None:
+        return []
+    x0, y0, x1, y1 = region
     # findContours returns (image, contours, hierarchy) on OpenCV 3 and (contours, hierarchy) since 4.
-    result = cv2.findContours(mask, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_SIMPLE)
+    result = cv2.findContours(mask[y0:y1, x0:x1], cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_SIMPLE,
+                              offset=(x0, y0))
     return list(result[-2])
 
 
 def largest_contour(mask: np.ndarray) -> np.ndarray | None:
     """The contour with the largest area (the first one on ties, like Python's max), or None."""
-    contours = find_contours(mask)
+    return pick_largest(find_contours(mask))
+
+
+def pick_largest(contours: list[np.ndarray]) -> np.ndarray | None:
     if not contours:
         return None
     return max(contours, key=cv2.contourArea)

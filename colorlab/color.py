@@ -7,7 +7,7 @@ both ends of that scale, which is why a red range either has two bands or wraps 
 from __future__ import annotations
 
 from collections.abc import Iterable, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from functools import lru_cache
 
 import cv2
@@ -149,24 +149,71 @@ def color_mask(hsv: np.ndarray, spec: ColorSpec) -> np.ndarray:
     >>> color_mask(hsv, "red").tolist()
     [[255, 255, 0]]
     """
-    hsv = check_hsv(hsv)
+    return threshold(check_hsv(hsv), resolve(spec), hue_valid=False)
+
+
+def threshold(hsv: np.ndarray, ranges: tuple[HSVRange, ...], hue_valid: bool = True) -> np.ndarray:
+    """color_mask without the input checks, for callers that made `hsv` themselves.
+
+    `hue_valid` promises every hue is 0-179 (true of any cv2.cvtColor output); it lets a red range
+    be tested as "hue not in 11-169", one interval per channel, which the fast path needs.
+    """
     mask = None
-    hue = None
-    for sv_lo, sv_hi, hue_lut in _plan(resolve(spec)):
-        if hue is None:
-            hue = cv2.extractChannel(hsv, 0)
-        part = cv2.bitwise_and(cv2.inRange(hsv, sv_lo, sv_hi), cv2.LUT(hue, hue_lut))
+    for group in _plan(ranges, HUE_MAX if hue_valid else 255):
+        part = _group_mask(hsv, group)
         mask = part if mask is None else cv2.bitwise_or(mask, part)
     assert mask is not None
     return mask
 
 
+# How the pixel test runs. One cv2.inRange on a 3-channel image costs more than the colour
+# conversion itself (OpenCV reduces the channels in a scalar loop), and so do extractChannel,
+# split and a 3-channel LUT. What is cheap: inRange on the image seen as one long row of bytes,
+# with per-byte bounds (each channel's own interval), which gives one 0/255 flag per channel;
+# then BGR2GRAY, which weighs the three flags so that each of the eight combinations lands on its
+# own grey level; then one exact-value test of that grey level. Any channel whose selected set is
+# one interval, or the complement of one (red's hue: not 11-169; s >= 100: not 0-99), can be
+# tested that way; anything else (two separate hue bands) takes the hue-table path.
+
+
+@dataclass(frozen=True)
+class _Group:
+    """Ranges sharing s/v bounds: their hue table, and the per-channel intervals if they exist."""
+
+    sv_lo: np.ndarray
+    sv_hi: np.ndarray
+    hue_lut: np.ndarray
+    lo: tuple[int, int, int] | None = None
+    """Per-channel interval (h, s, v) where the flag is 255, for the fast path; None: hue table."""
+    hi: tuple[int, int, int] | None = None
+    want: int = 0
+    """The grey level of the flag combination that means "selected"."""
+
+
+def _interval(selected: np.ndarray) -> tuple[int, int] | None:
+    """(first, last) when the True entries form one run, else None (empty gives (1, 0))."""
+    idx = np.flatnonzero(selected)
+    if idx.size == 0:
+        return 1, 0
+    if idx[-1] - idx[0] + 1 != idx.size:
+        return None
+    return int(idx[0]), int(idx[-1])
+
+
+@lru_cache(maxsize=1)
+def _flag_greys() -> tuple[int, ...]:
+    """Grey level BGR2GRAY gives each combination of three 0/255 flags (bit c = channel c)."""
+    px = np.array([[[255 * (f >> c & 1) for c in range(3)] for f in range(8)]], np.uint8)
+    return tuple(int(g) for g in cv2.cvtColor(px, cv2.COLOR_BGR2GRAY)[0])
+
+
 @lru_cache(maxsize=128)
-def _plan(ranges: tuple[HSVRange, ...]) -> list[tuple[np.ndarray, np.ndarray, np.ndarray]]:
-    """Group ranges sharing s/v bounds; each group is one s/v inRange AND a 256-entry hue table.
+def _plan(ranges: tuple[HSVRange, ...], hue_top: int = 255) -> list[_Group]:
+    """Group ranges sharing s/v bounds; each group is one s/v test AND a 256-entry hue table.
 
     The table answers "is this hue selected?" for every byte value, wrap included, so red's two
     bands cost one pass instead of two, and the result equals OR-ing cv2.inRange over bands().
+    Hues above `hue_top` are taken never to occur when choosing the fast path's intervals.
     """
     groups: dict[tuple, np.ndarray] = {}
     for rng in ranges:
@@ -174,7 +221,53 @@ def _plan(ranges: tuple[HSVRange, ...]) -> list[tuple[np.ndarray, np.ndarray, np
         lut = groups.setdefault(key, np.zeros(256, np.uint8))
         for lo, hi in rng.bands():
             lut[int(lo[0]): int(hi[0]) + 1] = 255
-    return [
-        (np.array((0, *sv_lo)), np.array((255, *sv_hi)), lut)
-        for (sv_lo, sv_hi), lut in groups.items()
-    ]
+    greys = _flag_greys()
+    out = []
+    for (sv_lo, sv_hi), lut in groups.items():
+        group = _Group(np.array((0, *sv_lo)), np.array((255, *sv_hi)), lut)
+        sets = [lut[: hue_top + 1] > 0]
+        for lo, hi in zip(sv_lo, sv_hi, strict=True):
+            sets.append((np.arange(256) >= lo) & (np.arange(256) <= hi))
+        # Per channel, a flag of 255 means "outside the selected set" when that complement is
+        # one interval (then "selected" is flag 0, and all-zero flags are the cheapest test),
+        # else "inside the selected set" when that is one interval.
+        lo3, hi3, bits = [], [], 0
+        for c, sel in enumerate(sets):
+            run = _interval(~sel)
+            if run is None:
+                run = _interval(sel)
+                bits |= 1 << c
+            if run is None:
+                break
+            lo3.append(run[0])
+            hi3.append(run[1])
+        if len(lo3) == 3 and len(set(greys)) == 8:
+            group = replace(group, lo=tuple(lo3), hi=tuple(hi3), want=greys[bits])
+        out.append(group)
+    return out
+
+
+@lru_cache(maxsize=8)
+def _bounds(shape: tuple[int, int], lo: tuple[int, int, int], hi: tuple[int, int, int]):
+    """Per-byte lower and upper bounds for an image of `shape` seen as (H, W*3) bytes."""
+    h, w = shape
+    out = tuple(np.ascontiguousarray(np.broadcast_to(np.array(b, np.uint8), (h, w, 3))).reshape(h, w * 3)
+                for b in (lo, hi))
+    for a in out:
+        a.setflags(write=False)
+    return out
+
+
+def _group_mask(hsv: np.ndarray, g: _Group) -> np.ndarray:
+    if g.lo is None or not hsv.flags.c_contiguous:
+        hue = cv2.extractChannel(hsv, 0)
+        return cv2.bitwise_and(cv2.inRange(hsv, g.sv_lo, g.sv_hi), cv2.LUT(hue, g.hue_lut))
+    h, w = hsv.shape[:2]
+    lo, hi = _bounds((h, w), g.lo, g.hi)
+    flags = cv2.inRange(hsv.reshape(h, w * 3), lo, hi).reshape(h, w, 3)
+    grey = cv2.cvtColor(flags, cv2.COLOR_BGR2GRAY)
+    if g.want == 0:
+        return cv2.threshold(grey, 0, 255, cv2.THRESH_BINARY_INV)[1]
+    if g.want == 255:
+        return cv2.threshold(grey, 254, 255, cv2.THRESH_BINARY)[1]
+    return cv2.inRange(grey, g.want, g.want)

@@ -1,6 +1,6 @@
 """The follower: one camera frame in, one velocity command out, with the reason why.
 
-    frame -> flip -> (downscale) -> to_hsv -> color_mask -> clean_mask -> largest contour
+    frame -> (downscale) -> to_hsv -> color_mask -> flip -> clean_mask -> largest contour
           -> moments -> steer / drive -> Step
 
 With the default FollowerConfig every decision equals the lecture's image_callback.
@@ -15,8 +15,8 @@ import cv2
 import numpy as np
 
 from ._validate import check_bgr
-from .blobs import Blob, clean_mask, largest_contour, measure
-from .color import color_mask, to_hsv
+from .blobs import Blob, clean_region, contours_in, measure, pick_largest, square
+from .color import threshold
 from .config import FLIPS, FollowerConfig
 from .control import STOP, Command, drive, steer
 
@@ -113,25 +113,26 @@ class Follower:
         """(oriented full frame or None if not made, cleaned mask, largest contour or None, scale).
 
         `scale` converts the mask's pixels back to the full frame's (1.0 at full resolution).
+        The frame is checked once, here; the steps after it run unchecked on arrays they made.
+        Not the frame but the mask is flipped: colour conversion and thresholding work pixel by
+        pixel, so flipping before or after gives the same mask, and a one-channel mask (or just
+        the window of it that holds the target) is a third or less of the bytes.
         """
         cfg = self._config
         frame = check_bgr(frame_bgr)
-        image, work, scale = None, frame, 1.0
+        work, scale = frame, 1.0
         if cfg.process_scale < 1.0:
             h, w = frame.shape[:2]
             size = (max(1, round(w * cfg.process_scale)), max(1, round(h * cfg.process_scale)))
-            # Shrink before flipping: the flip is then 1/scale^2 cheaper and gives the same pixels.
             # Nearest-neighbour sampling: the cheapest resize by far, and the mask is cleaned
             # by morphology afterwards anyway, so averaging buys nothing measurable (colorlab bench).
             work = cv2.resize(frame, size, interpolation=cv2.INTER_NEAREST)
             scale = w / size[0]
-            work = orient(work, cfg.image_flip)
-        else:
-            image = work = orient(frame, cfg.image_flip)
         kernel = cfg.kernel_size if scale == 1.0 else max(1, int(cfg.kernel_size / scale + 0.5))
-        mask = color_mask(to_hsv(work), self._ranges)
-        mask = clean_mask(mask, kernel, cfg.erode_iterations, cfg.dilate_iterations)
-        return image, mask, largest_contour(mask), scale
+        mask = threshold(cv2.cvtColor(work, cv2.COLOR_BGR2HSV), self._ranges)
+        mask, region = clean_region(mask, square(kernel), cfg.erode_iterations,
+                                    cfg.dilate_iterations, FLIPS[cfg.image_flip])
+        return None, mask, pick_largest(contours_in(mask, region)), scale
 
     def step(self, frame_bgr: np.ndarray) -> Step:
         """Process one BGR frame. Raises ValueError for a frame that is not HxWx3 uint8."""

@@ -54,6 +54,30 @@ def time_per_frame(fn: Callable[[np.ndarray], object], frames: Sequence[np.ndarr
     return float(np.median(runs))
 
 
+def interleaved(fns: dict[str, Callable[[np.ndarray], object]], frames: Sequence[np.ndarray],
+                repeats: int = 5) -> dict[str, list[float]]:
+    """{name: [mean ms per frame, one per repeat]}, every function timed on each frame in turn.
+
+    The machine is shared: a slow spell lasts longer than one frame, so timing the functions
+    frame by frame, side by side, lets it land on all of them alike; take ratios per repeat.
+    """
+    for f in frames[:3]:
+        for fn in fns.values():
+            fn(f)
+    clock = time.perf_counter
+    runs: dict[str, list[float]] = {k: [] for k in fns}
+    for _ in range(repeats):
+        total = dict.fromkeys(fns, 0.0)
+        for f in frames:
+            for k, fn in fns.items():
+                t0 = clock()
+                fn(f)
+                total[k] += clock() - t0
+        for k in fns:
+            runs[k].append(total[k] * 1000 / len(frames))
+    return runs
+
+
 def same_choice(frames: Sequence[np.ndarray], a: Follower, b: Follower, tol_px: int = 5) -> float:
     """Fraction of frames on which two followers pick the same target (or both none): centroids
     within tol_px, or within 2% of the frame width for large blobs."""
@@ -107,21 +131,18 @@ def run(frames: Sequence[np.ndarray] | None = None, repeats: int = 5,
         "half": half.step,
         "floor": lambda f: cv2.cvtColor(f, cv2.COLOR_BGR2HSV),
     }
-    # Interleaved: each repeat times every function once, so a slow spell of the machine
-    # lands on all of them alike and the ratios stay fair.
-    runs: dict[str, list[float]] = {k: [] for k in fns}
-    for _ in range(repeats):
-        for k, fn in fns.items():
-            runs[k].append(time_per_frame(fn, frames, 1))
+    runs = interleaved(fns, frames, repeats)
     lecture_ms, step_ms, half_ms, floor_ms = (float(np.median(runs[k])) for k in fns)
+    ratio = {k: float(np.median(np.array(runs[k]) / np.array(runs["lecture"]))) for k in fns}
     return {
         "frames": len(frames),
         "lecture_ms": lecture_ms,
         "step_ms": step_ms,
         "step_half_ms": half_ms,
         "cvtcolor_ms": floor_ms,
-        "step_vs_lecture": step_ms / lecture_ms,
-        "half_vs_lecture": half_ms / lecture_ms,
+        "step_vs_lecture": ratio["step"],
+        "half_vs_lecture": ratio["half"],
+        "cvtcolor_vs_lecture": ratio["floor"],
         "half_same_choice": same_choice(frames, full, half),
         **({"render_fps_320": render_fps((240, 320)), "render_fps_640": render_fps((480, 640)),
             "tuner_ms": tuner_ms(frames)} if scene else {}),
@@ -137,7 +158,7 @@ def report(r: dict[str, float]) -> str:
         f"  Follower.step (process_scale .5) {r['step_half_ms']:7.3f} ms   "
         f"{r['half_vs_lecture']:.2f} x lecture",
         f"  cv2.cvtColor alone (the floor)   {r['cvtcolor_ms']:7.3f} ms   "
-        f"{r['cvtcolor_ms'] / r['lecture_ms']:.2f} x lecture",
+        f"{r['cvtcolor_vs_lecture']:.2f} x lecture",
         f"  same target at scale .5: {r['half_same_choice'] * 100:.0f}% of frames",
         *([f"scene renderer: {r['render_fps_320']:.0f} frames/s at 320x240, "
            f"{r['render_fps_640']:.0f} frames/s at 640x480"] if "render_fps_320" in r else []),
@@ -180,3 +201,124 @@ def sim_speed(duration_s: float = 30.0) -> list[tuple[str, float, float]]:
         wall = time.perf_counter() - t0
         out.append((label, wall, r.metrics.duration_s / wall))
     return out
+
+
+# --- where the time goes: one Follower.step, stage by stage, beside the lecture's ------------
+
+STAGES = ("check", "flip", "convert", "threshold", "clean", "contour", "measure", "debug", "control")
+
+
+def _follower_stages(follower: Follower, frame: np.ndarray, clock: Callable[[], float]) -> tuple:
+    """Follower.step's own calls, one stage at a time: {stage: seconds}, and what it produced."""
+    from .._validate import check_bgr
+    from ..blobs import clean_region, contours_in, measure, pick_largest, square
+    from ..color import threshold
+    from ..control import drive, steer
+    from ..config import FLIPS
+
+    cfg = follower.config
+    t = {}
+    t0 = clock()
+    check_bgr(frame)
+    t1 = clock()
+    hsv = cv2.cvtColor(frame, cv2.COLOR_BGR2HSV)
+    t2 = clock()
+    mask = threshold(hsv, cfg.hsv_ranges())
+    t3 = clock()
+    mask, region = clean_region(mask, square(cfg.kernel_size), cfg.erode_iterations,
+                                cfg.dilate_iterations, FLIPS[cfg.image_flip])
+    t4 = clock()
+    contour = pick_largest(contours_in(mask, region))
+    t5 = clock()
+    blob = measure(contour) if contour is not None else None
+    t6 = clock()
+    if blob is not None and blob.area >= cfg.min_area:
+        steer(blob.cx - frame.shape[1] // 2, cfg.angular_gain, cfg.image_center_tolerance,
+              cfg.max_angular_speed, cfg.turn_sign)
+        drive(blob.area, cfg.stop_area, cfg.linear_speed, cfg.stop_hysteresis, False)
+    t7 = clock()
+    t.update(check=t1 - t0, flip=0.0, convert=t2 - t1, threshold=t3 - t2, clean=t4 - t3,
+             contour=t5 - t4, measure=t6 - t5, debug=0.0, control=t7 - t6)
+    return t, mask
+
+
+def _lecture_stages(frame: np.ndarray, clock: Callable[[], float]) -> tuple:
+    """tools.lecture.lecture_callback's calls at its defaults (red), one stage at a time."""
+    from .lecture import LECTURE_RANGES
+
+    t0 = clock()
+    f = cv2.flip(frame, -1)
+    t1 = clock()
+    hsv = cv2.cvtColor(f, cv2.COLOR_BGR2HSV)
+    t2 = clock()
+    mask = None
+    for lo, hi in LECTURE_RANGES["red"]:
+        m = cv2.inRange(hsv, np.array(lo), np.array(hi))
+        mask = m if mask is None else cv2.bitwise_or(mask, m)
+    t3 = clock()
+    kernel = np.ones((5, 5), np.uint8)
+    mask = cv2.dilate(cv2.erode(mask, kernel, iterations=1), kernel, iterations=2)
+    t4 = clock()
+    contours = cv2.findContours(mask, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_SIMPLE)[-2]
+    t5 = clock()
+    area = 0.0
+    if contours:
+        largest = max(contours, key=cv2.contourArea)
+        area = cv2.contourArea(largest)
+        m = cv2.moments(largest)
+        if m["m00"]:
+            cx, cy = int(m["m10"] / m["m00"]), int(m["m01"] / m["m00"])
+            x, y, w, h = cv2.boundingRect(largest)
+    t6 = clock()
+    debug = f.copy()
+    if contours and area >= 800 and m["m00"]:
+        cv2.rectangle(debug, (x, y), (x + w, y + h), (0, 255, 0), 2)
+        cv2.circle(debug, (cx, cy), 8, (0, 0, 255), -1)
+        cv2.line(debug, (f.shape[1] // 2, 0), (f.shape[1] // 2, f.shape[0]), (255, 0, 0), 2)
+        cv2.putText(debug, f"area: {int(area)} error_x: {cx - f.shape[1] // 2}", (20, 40),
+                    cv2.FONT_HERSHEY_SIMPLEX, 0.7, (0, 255, 255), 2)
+    t7 = clock()
+    if contours and area >= 800 and m["m00"]:
+        error_x = cx - f.shape[1] // 2
+        angular = -0.004 * error_x if abs(error_x) > 40 else 0.0
+        max(min(angular, 0.8), -0.8)
+    t8 = clock()
+    t = dict(check=0.0, flip=t1 - t0, convert=t2 - t1, threshold=t3 - t2, clean=t4 - t3,
+             contour=t5 - t4, measure=t6 - t5, debug=t7 - t6, control=t8 - t7)
+    return t, mask
+
+
+def profile(frames: Sequence[np.ndarray] | None = None, repeats: int = 5) -> dict[str, tuple[float, float]]:
+    """{stage: (Follower ms, lecture ms)} per frame, medians over interleaved repeats.
+
+    The Follower's stages are the very calls Follower.detect makes (its mask is checked to be
+    the one Follower.step returns), so the sum is what one step costs, less its bookkeeping.
+    """
+    frames = list(frames) if frames is not None else sample_frames()
+    follower = Follower(FollowerConfig())
+    clock = time.perf_counter
+    for f in frames[:3]:
+        mine, mask = _follower_stages(follower, f, clock)
+        if not np.array_equal(mask, follower.step(f).mask):
+            raise AssertionError("bench.profile no longer makes Follower.step's calls; update it")
+        _lecture_stages(f, clock)
+    runs: dict[str, list[list[float]]] = {s: [[], []] for s in STAGES}
+    for _ in range(repeats):
+        for which, fn in ((0, lambda f: _follower_stages(follower, f, clock)),
+                          (1, lambda f: _lecture_stages(f, clock))):
+            total = dict.fromkeys(STAGES, 0.0)
+            for f in frames:
+                for s, v in fn(f)[0].items():
+                    total[s] += v
+            for s in STAGES:
+                runs[s][which].append(total[s] * 1000 / len(frames))
+    return {s: (float(np.median(runs[s][0])), float(np.median(runs[s][1]))) for s in STAGES}
+
+
+def profile_report(p: dict[str, tuple[float, float]]) -> str:
+    mine, lect = sum(v[0] for v in p.values()), sum(v[1] for v in p.values())
+    lines = ["one frame, stage by stage (ms per frame at 640x480, median of interleaved runs)",
+             f"  {'stage':<10} {'Follower.step':>13} {'lecture':>9}"]
+    lines += [f"  {s:<10} {a:13.3f} {b:9.3f}" for s, (a, b) in p.items()]
+    lines.append(f"  {'total':<10} {mine:13.3f} {lect:9.3f}   {mine / lect:.2f} x lecture")
+    return "\n".join(lines)
