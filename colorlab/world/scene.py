@@ -400,17 +400,29 @@ def _white_balance(wb: float) -> np.ndarray:
 
 @lru_cache(maxsize=16)
 def _camera_cache(cam: Camera) -> dict[str, np.ndarray]:
-    """Per-camera constants: rays, and where each downward ray meets the floor (camera frame)."""
+    """Per-camera constants: rays, where each downward ray meets the floor (camera frame), and
+    the 3x3 matrix taking a pixel (i, j, 1) to its (unnormalised) ray, for drawing planes."""
     d = _rays(cam)
     floor_idx = np.flatnonzero(d[:, 2] < -1e-6)
     t_floor = np.full(d.shape[0], np.inf, np.float32)
     t_floor[floor_idx] = -cam.mount_height_m / d[floor_idx, 2]
+    fx = np.zeros(d.shape[0], np.float32)
+    fy = np.zeros(d.shape[0], np.float32)
+    fx[floor_idx] = d[floor_idx, 0] * t_floor[floor_idx]
+    fy[floor_idx] = d[floor_idx, 1] * t_floor[floor_idx]
+    f, t = cam.focal_px, math.radians(cam.tilt_deg)
+    ox, oy = (0.5 - cam.width / 2) / f, (0.5 - cam.height / 2) / f
+    pixel_to_ray = np.array([[0.0, -math.sin(t) / f, math.cos(t) - math.sin(t) * oy],
+                             [-1 / f, 0.0, -ox],
+                             [0.0, -math.cos(t) / f, -math.sin(t) - math.cos(t) * oy]])
     out = {
         "d": d,
+        "d_img": d.reshape(cam.height, cam.width, 3),
         "t_floor": t_floor,
-        "floor_idx": floor_idx,
-        "floor_x": d[floor_idx, 0] * t_floor[floor_idx],
-        "floor_y": d[floor_idx, 1] * t_floor[floor_idx],
+        "fx": fx.reshape(cam.height, cam.width),
+        "fy": fy.reshape(cam.height, cam.width),
+        "floor_xy": np.stack([fx, fy], axis=1).reshape(cam.height, cam.width, 2),
+        "pixel_to_ray": pixel_to_ray,
     }
     for v in out.values():
         v.setflags(write=False)
@@ -428,6 +440,30 @@ def _noise_bank(h: int, w: int) -> np.ndarray:
     return bank
 
 
+@lru_cache(maxsize=4)
+def _scaled_noise(h: int, w: int, noise: float) -> np.ndarray:
+    """The noise bank times the noise level, once per level (a simulation uses one)."""
+    bank = _noise_bank(h, w) * np.float32(noise)
+    bank.setflags(write=False)
+    return bank
+
+
+@lru_cache(maxsize=16)
+def _lit_floor(kind: str, light: Lighting, ndotl: float) -> tuple[np.ndarray, np.ndarray]:
+    """The floor tile as the camera records it, (TEX, TEX, 3) float32 0-255: in the light, and in
+    shadow. Same arithmetic, in the same order, as shading each pixel would do."""
+    tex = _floor_texture(kind)
+    gain = _white_balance(light.white_balance) * (light.exposure * 255)
+    n = np.array([ndotl], np.float32)
+    out = []
+    for lit in (np.float32(1.0), np.float32(0.0)):
+        k = light.ambient + light.sun * n * lit
+        t = (tex * k) * gain
+        t.setflags(write=False)
+        out.append(t)
+    return out[0], out[1]
+
+
 def _to_camera(obj: Obj, scene: Scene, cam: Camera) -> Obj:
     """The object expressed in the camera's level frame (origin at the lens, x along the heading)."""
     a = math.radians(scene.cam_yaw_deg)
@@ -436,98 +472,217 @@ def _to_camera(obj: Obj, scene: Scene, cam: Camera) -> Obj:
                    z=obj.z - cam.mount_height_m, yaw_deg=obj.yaw_deg - scene.cam_yaw_deg)
 
 
+# --- drawing planes: the floor and the walls are planes, so the pixels where one of them is seen
+# first are a convex polygon, cut out of the image by straight lines (half-planes) ------------
+
+def _clip(poly: list[tuple[float, float]], line: np.ndarray) -> list[tuple[float, float]]:
+    """The part of a convex polygon where line . (x, y, 1) <= 0 (Sutherland-Hodgman, one edge)."""
+    out = []
+    a, b, c = (float(v) for v in line)
+    for i, p in enumerate(poly):
+        q = poly[(i + 1) % len(poly)]
+        fp, fq = a * p[0] + b * p[1] + c, a * q[0] + b * q[1] + c
+        if fp <= 0:
+            out.append(p)
+        if (fp < 0 < fq) or (fq < 0 < fp):
+            s = fp / (fp - fq)
+            out.append((p[0] + s * (q[0] - p[0]), p[1] + s * (q[1] - p[1])))
+    return out
+
+
+def _fill(img: np.ndarray, lines: list[np.ndarray], color, grow: int = 0) -> np.ndarray | None:
+    """Fill the pixels of `img` where every line . (i, j, 1) <= 0; returns the polygon drawn.
+
+    fillConvexPoly also fills pixels within half a pixel outside the edges: each edge is moved
+    in by that much, so that a pixel is filled when its centre is inside, as a ray would be;
+    except the first `grow` lines, edges shared with a neighbour drawn in the same colour class
+    (wall beside wall), where a seam of unfilled pixels would be worse than a pixel of overlap.
+    """
+    h, w = img.shape[:2]
+    poly = [(-0.5, -0.5), (w - 0.5, -0.5), (w - 0.5, h - 0.5), (-0.5, h - 0.5)]
+    for n, (a, b, c) in enumerate(lines):
+        poly = _clip(poly, np.array((a, b, c + (0.0 if n < grow else 0.5 * (abs(a) + abs(b))))))
+        if len(poly) < 3:
+            return None
+    pts = np.round(np.array(poly) * 256).astype(np.int32)
+    cv2.fillConvexPoly(img, pts, color, cv2.LINE_8, 8)
+    return pts
+
+
+def _top_row(lines: list[np.ndarray], w: int, h: int) -> int:
+    """The first pixel row any part of the region (every line . (i, j, 1) < 0) can reach."""
+    poly = [(-0.5, -0.5), (w - 0.5, -0.5), (w - 0.5, h - 0.5), (-0.5, h - 0.5)]
+    for line in lines:
+        poly = _clip(poly, line)
+        if len(poly) < 3:
+            return h
+    return max(0, int(math.floor(min(p[1] for p in poly))) - 1)
+
+
+def _window(cam: Camera, points: np.ndarray) -> tuple[int, int, int, int]:
+    """(x0, y0, x1, y1) pixel window holding the projections of `points` (camera frame, (N, 3)),
+    the whole image when any of them is not in front of the lens."""
+    t = math.radians(cam.tilt_deg)
+    x, y, z = points[:, 0], points[:, 1], points[:, 2]
+    fwd = x * math.cos(t) - z * math.sin(t)
+    if fwd.min() <= 1e-3:
+        return 0, 0, cam.width, cam.height
+    f = cam.focal_px
+    u = cam.width / 2 - f * y / fwd
+    v = cam.height / 2 - f * (x * math.sin(t) + z * math.cos(t)) / fwd
+    return (max(0, int(math.floor(u.min())) - 2), max(0, int(math.floor(v.min())) - 2),
+            min(cam.width, int(math.ceil(u.max())) + 2), min(cam.height, int(math.ceil(v.max())) + 2))
+
+
+def _box(c: np.ndarray, r: float) -> np.ndarray:
+    """The 8 corners of the cube of half-side r around c."""
+    return np.array([(c[0] + sx * r, c[1] + sy * r, c[2] + sz * r)
+                     for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)])
+
+
+def _indices(win: tuple[int, int, int, int], width: int) -> np.ndarray:
+    x0, y0, x1, y1 = win
+    return (np.arange(y0, y1)[:, None] * width + np.arange(x0, x1)[None, :]).ravel()
+
+
 def render(scene: Scene, camera: Camera | None = None) -> Render:
     """Render the scene as the camera sees it, with exact per-object ground truth.
 
     The world is moved into the camera's frame (not the rays into the world), so the rays and
     their floor hits are computed once per camera and reused by every frame of a simulation.
+    Floor and walls are planes: the floor is one texture lookup (cv2.remap) and each wall a
+    filled polygon. Rays are traced only where an object or a shadow can be: inside the window
+    its bounding box projects to. Objects are traced exactly against every surface, so their
+    masks are exact, and measured with moments from those masks.
     """
     cam = camera or Camera()
     h, w = cam.height, cam.width
     cc = _camera_cache(cam)
-    d, n_rays = cc["d"], cc["d"].shape[0]
+    d = cc["d"]
+    mount = cam.mount_height_m
     origin = np.zeros(3, np.float32)
     light = scene.lighting
     yaw = math.radians(scene.cam_yaw_deg)
     cos_y, sin_y = math.cos(yaw), math.sin(yaw)
     lw = light.direction
     ldir = np.array([lw[0] * cos_y + lw[1] * sin_y, -lw[0] * sin_y + lw[1] * cos_y, lw[2]], np.float32)
+    gain = _white_balance(light.white_balance) * (light.exposure * 255)
 
-    # surfaces: 0 floor, 1-4 the walls x=+R, x=-R, y=+R, y=-R, 5+i object i
-    t = cc["t_floor"].copy()
-    code = np.zeros(n_rays, np.int16)
-    wall_normals = []
+    # walls 0-3: x=+R, x=-R, y=+R, y=-R; inward normal (nx, ny); corners a -> b counter-clockwise
     R = scene.room_m
-    for k, (nx, ny) in enumerate(((-1, 0), (1, 0), (0, -1), (0, 1))):
-        # inward normal (nx, ny) of the wall at n.p = -R (world), in the camera frame
+    walls = []
+    for (nx, ny), a, b in (((-1, 0), (R, -R), (R, R)), ((1, 0), (-R, R), (-R, -R)),
+                           ((0, -1), (R, R), (-R, R)), ((0, 1), (-R, -R), (R, -R))):
         ncx, ncy = nx * cos_y + ny * sin_y, -nx * sin_y + ny * cos_y
         offset = -R - (nx * scene.cam_x + ny * scene.cam_y)
-        denom = d[:, 0] * ncx + d[:, 1] * ncy
-        with np.errstate(divide="ignore", invalid="ignore"):
-            tp = offset / denom
-        hit = (denom < -1e-6) & (tp > 1e-4) & (tp < t)
-        t[hit] = tp[hit]
-        code[hit] = 1 + k
-        wall_normals.append((ncx, ncy, 0.0))
-    table_n = np.array([(0.0, 0.0, 1.0), *wall_normals], np.float32)
-    wall = np.array(scene.wall_bgr, np.float32) / 255
-    table_albedo = np.array([(0, 0, 0), wall, wall, wall, wall], np.float32)
+        ca, cb = (((px - scene.cam_x) * cos_y + (py - scene.cam_y) * sin_y,
+                   -(px - scene.cam_x) * sin_y + (py - scene.cam_y) * cos_y) for px, py in (a, b))
+        walls.append((ncx, ncy, offset, ca, cb))
+    m_ray = cc["pixel_to_ray"]
+    floor_n = np.array([(0.0, 0.0, 1.0)], np.float32)
+    floor_nl = float(np.clip(floor_n @ ldir, 0, None)[0])
 
+    # the floor, looked up in world coordinates: the texel is trunc(world * TEX / TILE_M) mod TEX,
+    # nearest, the tile repeating. Only from the first row where floor can be seen: above it the
+    # walls cover everything.
+    lit_tex, shade_tex = _lit_floor(scene.floor, light, floor_nl)
+    s = TEX / TILE_M
+    to_tex = np.array([(cos_y * s, -sin_y * s, scene.cam_x * s - 0.5),
+                       (sin_y * s, cos_y * s, scene.cam_y * s - 0.5)])
+    floor_lines = [np.array((-mount * ncx, -mount * ncy, -offset)) @ m_ray
+                   for ncx, ncy, offset, _, _ in walls]
+    top = _top_row(floor_lines, w, h)
+    color = np.empty((h, w, 3), np.float32)
+    color[:top] = 0
+    # remap rounds to nearest: m - 0.5 rounds to floor(m), which is trunc(m) for m >= 0; below
+    # 0 trunc is one more (the -0.5 is in to_tex)
+    maps = cv2.transform(cc["floor_xy"][top:], to_tex)
+    maps += cv2.threshold(maps, -0.5, 1, cv2.THRESH_BINARY_INV)[1]
+    if top < h:
+        color[top:] = cv2.remap(lit_tex, maps, None, cv2.INTER_NEAREST, borderMode=cv2.BORDER_WRAP)
+
+    # walls: in wall k's sector of view, where its plane is nearer than the floor's
+    wall = np.array(scene.wall_bgr, np.float32) / 255
+    for (ncx, ncy, offset, ca, cb), below in zip(walls, floor_lines, strict=True):
+        dist = -offset
+        n_l = float(np.clip(np.array([(ncx, ncy, 0.0)], np.float32) @ ldir, 0, None)[0])
+        k = np.float32(light.ambient + light.sun * np.float32(0.35 + 0.5 * np.float32(n_l)))
+        sector = [np.array((ca[1], -ca[0], 0.0)) @ m_ray, np.array((-cb[1], cb[0], 0.0)) @ m_ray]
+        above = -below
+        _fill(color, [*sector, above], tuple(float(v) for v in (wall * k) * gain), grow=2)
+        skirt = np.array(((0.08 - mount) * ncx, (0.08 - mount) * ncy, dist)) @ m_ray
+        _fill(color, [*sector, above, skirt], tuple(float(v) for v in ((wall * np.float32(0.45)) * k) * gain),
+              grow=2)
+
+    flat = color.reshape(-1, 3)
     objs = [_to_camera(o, scene, cam) for o in scene.objects]
+
+    # shadows on the floor: floor points whose ray toward the light passes an object, tested
+    # only around the object's centre projected down the light
+    if light.shadows and objs and ldir[2] > 0:
+        floor_mask = np.zeros((h, w), np.uint8)
+        _fill(floor_mask, floor_lines, 255)
+        shaded = []
+        for obj in objs:
+            c = obj.center
+            fall = (c[2] + mount) / ldir[2]
+            sx, sy = c[0] - ldir[0] * fall, c[1] - ldir[1] * fall
+            reach = obj.bound_radius * 1.02 / ldir[2]
+            corners = np.array([(sx + ex * reach, sy + ey * reach, -mount)
+                                for ex in (-1, 1) for ey in (-1, 1)])
+            x0, y0, x1, y1 = win = _window(cam, corners)
+            if x1 <= x0 or y1 <= y0:
+                continue
+            fxc, fyc = cc["fx"][y0:y1, x0:x1].ravel(), cc["fy"][y0:y1, x0:x1].ravel()
+            on = (floor_mask[y0:y1, x0:x1].ravel() > 0) & (np.abs(fxc - sx) <= reach) & (np.abs(fyc - sy) <= reach)
+            near = np.flatnonzero(on)
+            if near.size == 0:
+                continue
+            starts = np.stack([fxc[near], fyc[near],
+                               np.full(near.size, -mount + 1e-3, np.float32)], axis=1)
+            ts, _ = _intersect(obj, starts, np.broadcast_to(ldir, starts.shape))
+            shaded.append(_indices(win, w)[near[np.isfinite(ts)]])
+        if shaded:
+            idx = np.unique(np.concatenate(shaded))
+            uv = maps.reshape(-1, 2)[idx - top * w]
+            tu = np.rint(uv[:, 0]).astype(np.int64) % TEX
+            tv = np.rint(uv[:, 1]).astype(np.int64) % TEX
+            flat[idx] = shade_tex[tv, tu]
+
+    # objects: traced exactly, each within the window its bounding cube projects to
+    code = np.zeros(h * w, np.int16)
+    t_obj = np.empty(h * w, np.float32)      # read only where code says an object is
+    windows = []
     obj_hits = []
     for i, obj in enumerate(objs):
         oc = obj.center
         dist = float(np.linalg.norm(oc))
         rad = obj.bound_radius * 1.02
-        idx = (np.arange(n_rays) if dist <= rad else
-               np.flatnonzero(d @ (oc / dist) >= math.cos(math.asin(rad / dist))))
-        if idx.size == 0:
+        win = (0, 0, w, h) if dist <= rad else _window(cam, _box(oc, rad))
+        windows.append(win)
+        if win[2] <= win[0] or win[3] <= win[1]:
             continue
-        ti, ni = _intersect(obj, origin, d[idx])
-        closer = ti < t[idx]
-        t[idx[closer]] = ti[closer]
-        code[idx[closer]] = 5 + i
-        obj_hits.append((i, idx[closer], ni[closer]))
-
-    # diffuse term for floor and walls from a table; objects fill in their own below
-    # walls also get light bounced off the floor and ceiling, or a room reads as a grey sky
-    table_nl = np.clip(table_n @ ldir, 0, None)
-    table_nl[1:] = 0.35 + 0.5 * table_nl[1:]
-    ndotl = table_nl[np.minimum(code, 4)]
-    albedo = table_albedo[np.minimum(code, 4)]
-    hit_z = d[:, 2] * np.where(np.isfinite(t), t, 0) + cam.mount_height_m
-    albedo[(code >= 1) & (code <= 4) & (hit_z < 0.08)] *= 0.45       # dark skirting board
-
-    # floor texture, looked up in world coordinates
-    fi = cc["floor_idx"]
-    on_floor = code[fi] == 0
-    fidx = fi[on_floor]
-    fxc, fyc = cc["floor_x"][on_floor], cc["floor_y"][on_floor]
-    wx = scene.cam_x + fxc * cos_y - fyc * sin_y
-    wy = scene.cam_y + fxc * sin_y + fyc * cos_y
-    tex = _floor_texture(scene.floor).reshape(-1, 3)
-    tu = (wx * (TEX / TILE_M)).astype(np.int64) % TEX
-    tv = (wy * (TEX / TILE_M)).astype(np.int64) % TEX
-    albedo[fidx] = np.take(tex, tv * TEX + tu, axis=0)
-
-    lit = np.ones(n_rays, np.float32)
-    if light.shadows and objs and ldir[2] > 0:
-        # Floor points whose ray toward the light passes an object are in its shadow. The
-        # object's shadow falls around its centre projected down the light: test only there.
-        for obj in objs:
-            c = obj.center
-            fall = (c[2] + cam.mount_height_m) / ldir[2]
-            sx, sy = c[0] - ldir[0] * fall, c[1] - ldir[1] * fall
-            reach = obj.bound_radius * 1.02 / ldir[2]
-            near = np.flatnonzero((np.abs(fxc - sx) <= reach) & (np.abs(fyc - sy) <= reach))
-            if near.size == 0:
-                continue
-            starts = np.stack([fxc[near], fyc[near],
-                               np.full(near.size, -cam.mount_height_m + 1e-3, np.float32)], axis=1)
-            ts, _ = _intersect(obj, starts, np.broadcast_to(ldir, starts.shape))
-            lit[fidx[near[np.isfinite(ts)]]] = 0.0
-
-    color = albedo * (light.ambient + light.sun * ndotl * lit)[:, None]
+        cand = _indices(win, w)
+        if dist > rad:
+            cand = cand[d[cand] @ (oc / dist) >= math.cos(math.asin(rad / dist))]
+        if cand.size == 0:
+            continue
+        dc = d[cand]
+        t = cc["t_floor"][cand].copy()
+        for ncx, ncy, offset, _, _ in walls:
+            denom = dc[:, 0] * ncx + dc[:, 1] * ncy
+            with np.errstate(divide="ignore", invalid="ignore"):
+                tp = offset / denom
+            hit = (denom < -1e-6) & (tp > 1e-4) & (tp < t)
+            t[hit] = tp[hit]
+        if obj_hits:
+            t = np.where(code[cand] > 0, np.minimum(t, t_obj[cand]), t)
+        ti, ni = _intersect(obj, origin, dc)
+        closer = ti < t
+        idx = cand[closer]
+        t_obj[idx] = ti[closer]
+        code[idx] = 5 + i
+        obj_hits.append((i, idx, ni[closer]))
     for i, idx, ni in obj_hits:
         obj = objs[i]
         nl = np.clip(ni @ ldir, 0, None)
@@ -536,20 +691,21 @@ def render(scene: Scene, camera: Camera | None = None) -> Render:
             refl = 2 * nl[:, None] * ni - ldir
             rv = np.clip(-np.einsum("ij,ij->i", refl, d[idx]), 0, None)
             c = c + (light.specular * light.sun * rv ** obj.shininess * (nl > 0))[:, None]
-        color[idx] = c
-    color *= _white_balance(light.white_balance) * (light.exposure * 255)
+        mine = code[idx] == 5 + i          # a later object may have covered some of it
+        flat[idx[mine]] = c[mine] * gain
 
-    img = color.reshape(h, w, 3)
+    img = color
     rng = np.random.default_rng(scene.seed)
     if scene.blur > 0:
         img = cv2.GaussianBlur(img, (0, 0), scene.blur)
     if scene.noise > 0:
         # A random window of a fixed bank of Gaussian noise: the same statistics as fresh
         # noise per frame, at a fraction of the cost (the simulator renders thousands).
-        bank = _noise_bank(h, w)
+        bank = _scaled_noise(h, w, float(scene.noise))
         oy, ox = (int(v) for v in rng.integers(0, _NOISE_PAD, 2))
-        img = img + bank[oy:oy + h, ox:ox + w] * np.float32(scene.noise)
-    img = np.clip(img + 0.5, 0, 255).astype(np.uint8)
+        img = cv2.add(img, bank[oy:oy + h, ox:ox + w], dtype=cv2.CV_8U)
+    else:
+        img = cv2.add(img, 0.0, dtype=cv2.CV_8U)
     if scene.jpeg_quality is not None:
         _, buf = cv2.imencode(".jpg", img, [cv2.IMWRITE_JPEG_QUALITY, int(scene.jpeg_quality)])
         img = cv2.imdecode(buf, cv2.IMREAD_COLOR)
@@ -558,25 +714,34 @@ def render(scene: Scene, camera: Camera | None = None) -> Render:
     if cam.upside_down:
         img = cv2.flip(img, -1)
         code_img = code_img[::-1, ::-1]
-    truths = tuple(_truth(i, obj, code_img, scene, cam) for i, obj in enumerate(scene.objects))
+        windows = [(w - x1, h - y1, w - x0, h - y0) for x0, y0, x1, y1 in windows]
+    truths = tuple(_truth(i, obj, code_img, windows[i], scene, cam)
+                   for i, obj in enumerate(scene.objects))
     return Render(np.ascontiguousarray(img), truths, cam)
 
 
-def _truth(i: int, obj: Obj, code_img: np.ndarray, scene: Scene, cam: Camera) -> ObjectTruth:
-    mask = (code_img == 5 + i).astype(np.uint8)
-    area = int(cv2.countNonZero(mask))
+def _truth(i: int, obj: Obj, code_img: np.ndarray, win: tuple[int, int, int, int], scene: Scene,
+           cam: Camera) -> ObjectTruth:
+    """Measures of object i's visible pixels, all of which lie in its window `win`."""
+    mask = np.zeros(code_img.shape, np.uint8)
+    x0, y0, x1, y1 = win
+    part = (code_img[y0:y1, x0:x1] == 5 + i).astype(np.uint8)
+    area = int(cv2.countNonZero(part)) if part.size else 0
     bbox = centroid = None
     cut = False
     if area:
-        x0, y0, bw, bh = (int(v) for v in cv2.boundingRect(mask))
-        bbox = (x0, y0, bw, bh)
-        m = cv2.moments(mask, binaryImage=True)
-        centroid = (m["m10"] / m["m00"], m["m01"] / m["m00"])
-        cut = x0 == 0 or y0 == 0 or x0 + bw == cam.width or y0 + bh == cam.height
+        mask[y0:y1, x0:x1] = part * 255
+        bx, by, bw, bh = (int(v) for v in cv2.boundingRect(part))
+        bbox = (bx + x0, by + y0, bw, bh)
+        m = cv2.moments(part, binaryImage=True)
+        # moments of a 0/1 image are integer sums, exact in double: shifting them to the
+        # full frame gives the very numbers the full-frame moments would
+        centroid = ((m["m10"] + x0 * m["m00"]) / m["m00"], (m["m01"] + y0 * m["m00"]) / m["m00"])
+        cut = bbox[0] == 0 or bbox[1] == 0 or bbox[0] + bw == cam.width or bbox[1] + bh == cam.height
     dx, dy = obj.x - scene.cam_x, obj.y - scene.cam_y
     bearing = math.degrees(math.atan2(dy, dx)) - scene.cam_yaw_deg
     bearing = (bearing + 180) % 360 - 180
-    return ObjectTruth(i, obj.role, obj.color, obj.shape, mask * 255, area, bbox,
+    return ObjectTruth(i, obj.role, obj.color, obj.shape, mask, area, bbox,
                        centroid, math.hypot(dx, dy), bearing, cut)
 
 
