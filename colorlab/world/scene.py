@@ -34,6 +34,15 @@ OBJECT_HUES = {"red": 0, "orange": 15, "yellow": 27, "green": 62, "blue": 112, "
 
 def paint(color: str | tuple[int, int, int], saturation: int = 215, value: int = 225) -> np.ndarray:
     """BGR albedo (0-1 floats) for a preset color name or an explicit BGR triple."""
+    try:
+        out = _paint(color, saturation, value)
+    except TypeError:               # an unhashable color (a list, an array): not cached
+        out = _paint.__wrapped__(color, saturation, value)
+    return out.copy()
+
+
+@lru_cache(maxsize=256)
+def _paint(color: str | tuple[int, int, int], saturation: int, value: int) -> np.ndarray:
     if isinstance(color, str):
         if color not in OBJECT_HUES:
             raise ValueError(f"unknown color {color!r}; scene colors: {', '.join(OBJECT_HUES)}")
@@ -464,6 +473,14 @@ def _lit_floor(kind: str, light: Lighting, ndotl: float) -> tuple[np.ndarray, np
     return out[0], out[1]
 
 
+def _albedo(color: str | tuple[int, int, int]) -> np.ndarray:
+    """paint(color) without the copy, for reading only."""
+    try:
+        return _paint(color, 215, 225)
+    except TypeError:
+        return paint(color)
+
+
 def _to_camera(obj: Obj, scene: Scene, cam: Camera) -> Obj:
     """The object expressed in the camera's level frame (origin at the lens, x along the heading)."""
     a = math.radians(scene.cam_yaw_deg)
@@ -475,12 +492,13 @@ def _to_camera(obj: Obj, scene: Scene, cam: Camera) -> Obj:
 # --- drawing planes: the floor and the walls are planes, so the pixels where one of them is seen
 # first are a convex polygon, cut out of the image by straight lines (half-planes) ------------
 
-def _clip(poly: list[tuple[float, float]], line: np.ndarray) -> list[tuple[float, float]]:
+def _clip(poly: list[tuple[float, float]], line: tuple[float, float, float]) -> list[tuple[float, float]]:
     """The part of a convex polygon where line . (x, y, 1) <= 0 (Sutherland-Hodgman, one edge)."""
     out = []
-    a, b, c = (float(v) for v in line)
+    a, b, c = line
+    n = len(poly)
     for i, p in enumerate(poly):
-        q = poly[(i + 1) % len(poly)]
+        q = poly[(i + 1) % n]
         fp, fq = a * p[0] + b * p[1] + c, a * q[0] + b * q[1] + c
         if fp <= 0:
             out.append(p)
@@ -490,30 +508,38 @@ def _clip(poly: list[tuple[float, float]], line: np.ndarray) -> list[tuple[float
     return out
 
 
-def _fill(img: np.ndarray, lines: list[np.ndarray], color, grow: int = 0) -> np.ndarray | None:
-    """Fill the pixels of `img` where every line . (i, j, 1) <= 0; returns the polygon drawn.
+def _fill(img: np.ndarray, lines, color, grow: int = 0) -> bool:
+    """Fill the pixels of `img` where every line . (i, j, 1) <= 0; False if there are none.
 
     fillConvexPoly also fills pixels within half a pixel outside the edges: each edge is moved
     in by that much, so that a pixel is filled when its centre is inside, as a ray would be;
     except the first `grow` lines, edges shared with a neighbour drawn in the same colour class
     (wall beside wall), where a seam of unfilled pixels would be worse than a pixel of overlap.
+    Plain Python: a handful of lines and corners, where numpy's per-call cost would dominate.
     """
     h, w = img.shape[:2]
     poly = [(-0.5, -0.5), (w - 0.5, -0.5), (w - 0.5, h - 0.5), (-0.5, h - 0.5)]
     for n, (a, b, c) in enumerate(lines):
-        poly = _clip(poly, np.array((a, b, c + (0.0 if n < grow else 0.5 * (abs(a) + abs(b))))))
-        if len(poly) < 3:
-            return None
-    pts = np.round(np.array(poly) * 256).astype(np.int32)
+        a, b, c = float(a), float(b), float(c)
+        if n >= grow:
+            c += 0.5 * (abs(a) + abs(b))
+        vals = [a * x + b * y + c for x, y in poly]
+        if min(vals) > 0:
+            return False
+        if max(vals) > 0:
+            poly = _clip(poly, (a, b, c))
+            if len(poly) < 3:
+                return False
+    pts = np.array([(round(x * 256), round(y * 256)) for x, y in poly], np.int32)
     cv2.fillConvexPoly(img, pts, color, cv2.LINE_8, 8)
-    return pts
+    return True
 
 
 def _top_row(lines: list[np.ndarray], w: int, h: int) -> int:
     """The first pixel row any part of the region (every line . (i, j, 1) < 0) can reach."""
     poly = [(-0.5, -0.5), (w - 0.5, -0.5), (w - 0.5, h - 0.5), (-0.5, h - 0.5)]
-    for line in lines:
-        poly = _clip(poly, line)
+    for a, b, c in lines:
+        poly = _clip(poly, (float(a), float(b), float(c)))
         if len(poly) < 3:
             return h
     return max(0, int(math.floor(min(p[1] for p in poly))) - 1)
@@ -589,8 +615,12 @@ def render(scene: Scene, camera: Camera | None = None) -> Render:
     s = TEX / TILE_M
     to_tex = np.array([(cos_y * s, -sin_y * s, scene.cam_x * s - 0.5),
                        (sin_y * s, cos_y * s, scene.cam_y * s - 0.5)])
-    floor_lines = [np.array((-mount * ncx, -mount * ncy, -offset)) @ m_ray
-                   for ncx, ncy, offset, _, _ in walls]
+    # per wall, in pixel terms: the two edges of its sector of view, the line below which the
+    # floor is nearer than the wall, and the top of the skirting board
+    lines = (np.array([row for ncx, ncy, offset, ca, cb in walls for row in (
+        (ca[1], -ca[0], 0.0), (-cb[1], cb[0], 0.0), (-mount * ncx, -mount * ncy, -offset),
+        ((0.08 - mount) * ncx, (0.08 - mount) * ncy, -offset))]) @ m_ray).reshape(4, 4, 3)
+    floor_lines = lines[:, 2]
     top = _top_row(floor_lines, w, h)
     color = np.empty((h, w, 3), np.float32)
     color[:top] = 0
@@ -603,16 +633,14 @@ def render(scene: Scene, camera: Camera | None = None) -> Render:
 
     # walls: in wall k's sector of view, where its plane is nearer than the floor's
     wall = np.array(scene.wall_bgr, np.float32) / 255
-    for (ncx, ncy, offset, ca, cb), below in zip(walls, floor_lines, strict=True):
-        dist = -offset
-        n_l = float(np.clip(np.array([(ncx, ncy, 0.0)], np.float32) @ ldir, 0, None)[0])
-        k = np.float32(light.ambient + light.sun * np.float32(0.35 + 0.5 * np.float32(n_l)))
-        sector = [np.array((ca[1], -ca[0], 0.0)) @ m_ray, np.array((-cb[1], cb[0], 0.0)) @ m_ray]
-        above = -below
-        _fill(color, [*sector, above], tuple(float(v) for v in (wall * k) * gain), grow=2)
-        skirt = np.array(((0.08 - mount) * ncx, (0.08 - mount) * ncy, dist)) @ m_ray
-        _fill(color, [*sector, above, skirt], tuple(float(v) for v in ((wall * np.float32(0.45)) * k) * gain),
-              grow=2)
+    nl = np.clip(np.array([(ncx, ncy, 0.0) for ncx, ncy, *_ in walls], np.float32) @ ldir, 0, None)
+    ks = light.ambient + light.sun * (0.35 + 0.5 * nl)
+    for (sec_a, sec_b, below, skirt), k in zip(lines.tolist(), ks, strict=True):
+        below = [-v for v in below]
+        if not _fill(color, [sec_a, sec_b, below], tuple(float(v) for v in (wall * k) * gain), grow=2):
+            continue
+        _fill(color, [sec_a, sec_b, below, skirt],
+              tuple(float(v) for v in ((wall * np.float32(0.45)) * k) * gain), grow=2)
 
     flat = color.reshape(-1, 3)
     objs = [_to_camera(o, scene, cam) for o in scene.objects]
@@ -686,7 +714,7 @@ def render(scene: Scene, camera: Camera | None = None) -> Render:
     for i, idx, ni in obj_hits:
         obj = objs[i]
         nl = np.clip(ni @ ldir, 0, None)
-        c = paint(obj.color)[None, :] * (light.ambient + light.sun * nl)[:, None]
+        c = _albedo(obj.color)[None, :] * (light.ambient + light.sun * nl)[:, None]
         if light.specular > 0:
             refl = 2 * nl[:, None] * ni - ldir
             rv = np.clip(-np.einsum("ij,ij->i", refl, d[idx]), 0, None)
