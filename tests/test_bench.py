@@ -8,3 +8,15 @@ def test_bench_runs_and_half_scale_picks_the_same_targets():
     assert r["half_same_choice"] == 1.0
     text = bench.report(r)
     assert "x lecture" in text and "Follower.step" in text
+
+
+def test_profile_times_every_stage_of_both_and_the_cli_prints_it(capsys):
+    frames = bench.sample_frames()[:6]
+    p = bench.profile(frames, repeats=1)
+    assert list(p) == list(bench.STAGES)
+    assert all(a >= 0 and b >= 0 for a, b in p.values())
+    for stage in ("convert", "threshold", "clean"):             # the work both do
+        assert p[stage][0] > 0 and p[stage][1] > 0
+    assert p["flip"][0] == 0 and p["flip"][1] > 0                # the follower flips no frame
+    text = bench.profile_report(p)
+    assert "x lecture" in text and all(s in text for s in bench.STAGES)

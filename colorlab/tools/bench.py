@@ -56,25 +56,17 @@ def time_per_frame(fn: Callable[[np.ndarray], object], frames: Sequence[np.ndarr
 
 def interleaved(fns: dict[str, Callable[[np.ndarray], object]], frames: Sequence[np.ndarray],
                 repeats: int = 5) -> dict[str, list[float]]:
-    """{name: [mean ms per frame, one per repeat]}, every function timed on each frame in turn.
+    """{name: [mean ms per frame, one per repeat]}; each repeat times every function once.
 
-    The machine is shared: a slow spell lasts longer than one frame, so timing the functions
-    frame by frame, side by side, lets it land on all of them alike; take ratios per repeat.
+    The machine is shared, so each repeat runs all functions back to back (a slow spell lands
+    on all alike) and ratios are taken per repeat. Within a repeat a function runs over all the
+    frames in a row, as a node does frame after frame: alternating functions frame by frame
+    instead makes each pay for the other's cache and allocator churn, which no robot sees.
     """
-    for f in frames[:3]:
-        for fn in fns.values():
-            fn(f)
-    clock = time.perf_counter
     runs: dict[str, list[float]] = {k: [] for k in fns}
     for _ in range(repeats):
-        total = dict.fromkeys(fns, 0.0)
-        for f in frames:
-            for k, fn in fns.items():
-                t0 = clock()
-                fn(f)
-                total[k] += clock() - t0
-        for k in fns:
-            runs[k].append(total[k] * 1000 / len(frames))
+        for k, fn in fns.items():
+            runs[k].append(time_per_frame(fn, frames, 1))
     return runs
 
 
@@ -113,10 +105,12 @@ def render_fps(size: tuple[int, int], n: int = 10) -> float:
         Obj("cone", "yellow", *place(1.3, 22), 0.06, role="clutter"))
     cam = Camera(size[1], size[0])
     render(scene, cam)
-    t0 = time.perf_counter()
+    times = []
     for i in range(n):
+        t0 = time.perf_counter()
         render(replace(scene, seed=i), cam)
-    return n / (time.perf_counter() - t0)
+        times.append(time.perf_counter() - t0)
+    return 1.0 / float(np.median(times))      # the median frame: a busy spell moves it least
 
 
 def run(frames: Sequence[np.ndarray] | None = None, repeats: int = 5,
@@ -144,7 +138,7 @@ def run(frames: Sequence[np.ndarray] | None = None, repeats: int = 5,
         "half_vs_lecture": ratio["half"],
         "cvtcolor_vs_lecture": ratio["floor"],
         "half_same_choice": same_choice(frames, full, half),
-        **({"render_fps_320": render_fps((240, 320)), "render_fps_640": render_fps((480, 640)),
+        **({"render_fps_320": render_fps((240, 320), 30), "render_fps_640": render_fps((480, 640), 30),
             "tuner_ms": tuner_ms(frames)} if scene else {}),
     }
 
@@ -186,8 +180,9 @@ def tuner_ms(frames: Sequence[np.ndarray], repeats: int = 3) -> float | None:
     return float(np.median(runs))
 
 
-def sim_speed(duration_s: float = 30.0) -> list[tuple[str, float, float]]:
-    """(setting, wall seconds, simulated seconds per wall second) for a full-length run."""
+def sim_speed(duration_s: float = 30.0) -> list[tuple[str, float, float, float]]:
+    """(setting, wall seconds, simulated seconds per wall second, per CPU second) for a
+    full-length run. CPU time shows what the run costs when other work shares the machine."""
     from ..world.scene import Camera
     from ..world.sim import Burger, Scenario, simulate
 
@@ -195,12 +190,23 @@ def sim_speed(duration_s: float = 30.0) -> list[tuple[str, float, float]]:
     for label, cam, scale in (("640x480, rendered at 320x240 (default)", Camera(upside_down=True), 0.5),
                               ("640x480, rendered at full size", Camera(upside_down=True), 1.0),
                               ("320x240 camera", Camera(320, 240, upside_down=True), 1.0)):
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         r = simulate(scenario=Scenario(), duration_s=duration_s, robot=Burger(camera=cam),
                      render_scale=scale, stop_when_settled=False)
-        wall = time.perf_counter() - t0
-        out.append((label, wall, r.metrics.duration_s / wall))
+        wall, cpu = time.perf_counter() - t0, time.process_time() - c0
+        out.append((label, wall, r.metrics.duration_s / wall, r.metrics.duration_s / cpu))
     return out
+
+
+def sweep_seconds(gains: int = 10, duration_s: float = 6.0) -> tuple[float, float]:
+    """(wall, CPU) seconds of lesson 05's angular_gain sweep with `gains` values."""
+    from ..world.sim import Scenario, sweep
+
+    t0, c0 = time.perf_counter(), time.process_time()
+    sweep(Scenario(distance_m=1.5, bearing_deg=20.0),
+          {"angular_gain": list(np.linspace(0.001, 0.01, gains))},
+          duration_s=duration_s, stop_when_settled=False)
+    return time.perf_counter() - t0, time.process_time() - c0
 
 
 # --- where the time goes: one Follower.step, stage by stage, beside the lecture's ------------

@@ -88,10 +88,15 @@ def cmd_detect(args: argparse.Namespace) -> int:
 def cmd_bench(args: argparse.Namespace) -> int:
     from . import bench
     print(bench.report(bench.run(repeats=args.repeats)))
+    if args.profile:
+        print(bench.profile_report(bench.profile(repeats=args.repeats)))
     if args.sim:
         print("simulator, a 30 s scenario (red ball 1.5 m at 20 degrees), run to the end:")
-        for label, wall, ratio in bench.sim_speed():
-            print(f"  {label:<40} {wall:5.1f} s wall   {ratio:4.1f} x real time")
+        for label, wall, ratio, cpu_ratio in bench.sim_speed():
+            print(f"  {label:<40} {wall:5.1f} s wall   {ratio:4.1f} x real time "
+                  f"({cpu_ratio:4.1f} x per CPU second)")
+        wall, cpu = bench.sweep_seconds()
+        print(f"  10-gain sweep, 6 s each (lesson 05)      {wall:5.1f} s wall   ({cpu:4.1f} s CPU)")
     return 0
 
 
@@ -286,6 +291,8 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("bench", help="per-frame time of Follower.step vs the lecture's callback")
     p.add_argument("--repeats", type=int, default=5)
     p.add_argument("--sim", action="store_true", help="also time 30 s simulator runs")
+    p.add_argument("--profile", action="store_true",
+                   help="also time one Follower.step stage by stage beside the lecture's")
     p.set_defaults(func=cmd_bench)
     return parser
 

@@ -662,7 +662,8 @@ def render(scene: Scene, camera: Camera | None = None) -> Render:
             if x1 <= x0 or y1 <= y0:
                 continue
             fxc, fyc = cc["fx"][y0:y1, x0:x1].ravel(), cc["fy"][y0:y1, x0:x1].ravel()
-            on = (floor_mask[y0:y1, x0:x1].ravel() > 0) & (np.abs(fxc - sx) <= reach) & (np.abs(fyc - sy) <= reach)
+            on = ((floor_mask[y0:y1, x0:x1].ravel() > 0) & (np.abs(fxc - sx) <= reach)
+                  & (np.abs(fyc - sy) <= reach))
             near = np.flatnonzero(on)
             if near.size == 0:
                 continue

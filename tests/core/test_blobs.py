@@ -80,3 +80,37 @@ def test_bad_morphology_parameters(kw):
 def test_negative_min_area_rejected():
     with pytest.raises(ValueError, match="min_area"):
         largest_blob(square_mask(1, 1, 5, 5), min_area=-1)
+
+
+def _reference_clean(mask, k, e, d, flip):
+    import cv2
+
+    se = np.ones((k, k), np.uint8)
+    out = cv2.erode(mask, se, iterations=e) if e else mask.copy()
+    out = cv2.dilate(out, se, iterations=d) if d else out
+    return out if flip is None else cv2.flip(out, flip) if k % 2 else out
+
+
+@given(st.lists(st.tuples(st.integers(-20, 330), st.integers(-20, 250), st.integers(1, 60),
+                          st.integers(1, 60)), max_size=4),
+       st.integers(1, 8), st.integers(0, 3), st.integers(0, 3),
+       st.sampled_from([None, 1, 0, -1]), st.integers(0, 40), st.integers(0, 2**31))
+def test_clean_region_is_full_frame_morphology_and_its_contours(rects, k, e, d, flip, specks, seed):
+    import cv2
+
+    from colorlab.blobs import clean_region, contours_in, square
+
+    mask = np.zeros((240, 320), np.uint8)
+    for x, y, w, h in rects:
+        mask[max(0, y):max(0, y + h), max(0, x):max(0, x + w)] = 255
+    rng = np.random.default_rng(seed)
+    mask[rng.integers(0, 240, specks), rng.integers(0, 320, specks)] = 255
+    source = mask if flip is None or k % 2 else cv2.flip(mask, flip)   # even: flipped first
+    expected = _reference_clean(source, k, e, d, flip)
+    out, region = clean_region(mask, square(k), e, d, flip)
+    assert np.array_equal(out, expected)
+    assert mask.max() == 0 or out[:, :].max() == 0 or region is not None
+    full = cv2.findContours(expected, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_SIMPLE)[-2]
+    mine = contours_in(out, region)
+    assert len(mine) == len(full) and all(np.array_equal(a, b) for a, b in zip(mine, full, strict=True))
+    assert np.array_equal(clean_mask(mask, k, e, d), _reference_clean(mask, k, e, d, None))

@@ -120,3 +120,47 @@ def test_mask_equals_or_of_inrange_over_bands(bounds, seed):
         for lo, hi in r.bands():
             expected |= cv2.inRange(hsv, lo, hi)
     assert np.array_equal(color_mask(hsv, ranges), expected)
+
+
+def _all_colours_hsv():
+    b = np.arange(1 << 24, dtype=np.uint32)
+    bgr = np.stack([b >> 16, (b >> 8) & 255, b & 255], -1).astype(np.uint8).reshape(4096, 4096, 3)
+    return cv2.cvtColor(bgr, cv2.COLOR_BGR2HSV)
+
+
+def test_fast_threshold_equals_color_mask_on_every_bgr_colour():
+    from colorlab.color import _plan, threshold
+
+    hsv = _all_colours_hsv()                      # all 2^24 BGR colours, as OpenCV converts them
+    for name in PRESETS:
+        assert all(g.lo is not None for g in _plan(resolve(name), 179))    # the fast path runs
+        expected = color_mask(hsv, name)
+        assert np.array_equal(threshold(hsv, resolve(name)), expected), name
+    lecture_red = cv2.bitwise_or(cv2.inRange(hsv, (0, 100, 80), (10, 255, 255)),
+                                 cv2.inRange(hsv, (170, 100, 80), (180, 255, 255)))
+    assert np.array_equal(threshold(hsv, resolve("red")), lecture_red)
+
+
+@given(st.lists(st.tuples(st.integers(0, 180), st.integers(0, 180), st.integers(0, 255),
+                          st.integers(0, 255), st.integers(0, 255), st.integers(0, 255)),
+                min_size=1, max_size=3), st.integers(0, 2**31))
+def test_fast_threshold_equals_color_mask_for_any_ranges(bounds, seed):
+    from colorlab.color import threshold
+
+    ranges = tuple(HSVRange((a, min(s1, s2), min(v1, v2)), (b, max(s1, s2), max(v1, v2)))
+                   for a, b, s1, s2, v1, v2 in bounds)
+    bgr = np.random.default_rng(seed).integers(0, 256, (31, 37, 3)).astype(np.uint8)
+    hsv = to_hsv(bgr)
+    assert np.array_equal(threshold(hsv, ranges), color_mask(hsv, ranges))
+    assert np.array_equal(threshold(hsv[:, ::2], ranges), color_mask(hsv[:, ::2], ranges))
+
+
+def test_check_hsv_checks_shape_and_type_not_hue():
+    from colorlab._validate import check_hsv
+
+    odd = np.full((2, 2, 3), 200, np.uint8)                 # hue 200: not from cvtColor
+    assert check_hsv(odd) is odd
+    rng = HSVRange((0, 0, 0), (180, 255, 255))            # every hue OpenCV makes
+    assert color_mask(odd, rng).max() == cv2.inRange(odd, (0, 0, 0), (180, 255, 255)).max() == 0
+    with pytest.raises(ValueError, match="hsv"):
+        check_hsv(np.zeros((2, 2), np.uint8))

@@ -128,3 +128,21 @@ def test_orient_refuses_an_unknown_flip_name_instead_of_doing_nothing():
     for bad in ("Both", "180", "", None):
         with pytest.raises(ValueError, match="unknown flip .*none, horizontal, vertical, both"):
             orient(frame, bad)
+
+
+def test_a_frame_is_checked_once_per_step(monkeypatch):
+    import colorlab.blobs
+    import colorlab.color
+    import colorlab.follower
+
+    calls = []
+    for module in (colorlab.follower, colorlab.color, colorlab.blobs):
+        for name in ("check_bgr", "check_hsv", "check_mask"):
+            if hasattr(module, name):
+                real = getattr(module, name)
+                monkeypatch.setattr(module, name,
+                                    lambda a, *r, _n=name, _f=real, **k: calls.append(_n) or _f(a, *r, **k))
+    frame = frame_with([("circle", "red", 200, 240, 50)])
+    step = Follower().step(frame)
+    assert step.reason is Reason.TRACKING and calls == ["check_bgr"]
+    assert np.array_equal(step.image, frame[::-1, ::-1])        # the oriented frame, on demand

@@ -1,9 +1,12 @@
+import json
 import math
 from dataclasses import replace
+from pathlib import Path
 
 import cv2
 import numpy as np
 import pytest
+import render_cases
 
 from colorlab import PRESETS, color_mask, largest_blob, to_hsv
 from colorlab.world.scene import (
@@ -132,3 +135,26 @@ def test_bad_scene_parameters_raise(bad):
 def test_negative_scene_has_no_target():
     r = render(Scene(objects=(Obj("cube", "blue", 1.0, 0.3, 0.05, role="clutter"),)))
     assert r.target is None and r.objects[0].area > 0
+
+
+REFERENCE = Path(__file__).resolve().parents[1] / "data" / "render_reference"
+
+
+@pytest.mark.parametrize("name", sorted(render_cases.cases()))
+def test_renders_keep_the_original_renderers_truth_and_look(name):
+    """The scenes of tests/render_cases.py against frames and truth the original (pre-issue-15,
+    ray-per-pixel) renderer made: masks and measures exactly, pixels within a level or two."""
+    scene, cam = render_cases.cases()[name]
+    r = render(scene, cam)
+    truth = json.loads((REFERENCE / "truth.json").read_text())[name]
+    assert [o.as_dict() for o in r.objects] == truth
+    for o in r.objects:
+        assert np.array_equal(o.mask, cv2.imread(str(REFERENCE / f"{name}_mask{o.index}.png"), 0))
+        if o.area:
+            m = cv2.moments(o.mask, binaryImage=True)
+            assert o.centroid == (m["m10"] / m["m00"], m["m01"] / m["m00"])
+            assert o.bbox == tuple(cv2.boundingRect(o.mask)) and o.area == cv2.countNonZero(o.mask)
+    old = cv2.imread(str(REFERENCE / f"{name}.png")).astype(np.int16)
+    diff = np.abs(r.image.astype(np.int16) - old).max(axis=2)
+    assert diff.mean() < 0.1                      # measured: at most 0.06 (rounding, 1 level)
+    assert (diff > 3).mean() < 0.001              # measured: at most 0.03 % (a wall corner seam)
