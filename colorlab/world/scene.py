@@ -574,6 +574,20 @@ def _indices(win: tuple[int, int, int, int], width: int) -> np.ndarray:
 def render(scene: Scene, camera: Camera | None = None) -> Render:
     """Render the scene as the camera sees it, with exact per-object ground truth.
 
+    >>> render(ball_scene("blue", 1.0, 0.0)).target.area > 0
+    True
+    """
+    return _render(scene, camera or Camera(), truth=True)
+
+
+def frame(scene: Scene, camera: Camera | None = None) -> np.ndarray:
+    """Only the image render() would give (what a simulation feeds the follower): no truth."""
+    return _render(scene, camera or Camera(), truth=False).image
+
+
+def _render(scene: Scene, cam: Camera, truth: bool) -> Render:
+    """render(), measuring each object's truth only when `truth` is set.
+
     The world is moved into the camera's frame (not the rays into the world), so the rays and
     their floor hits are computed once per camera and reused by every frame of a simulation.
     Floor and walls are planes: the floor is one texture lookup (cv2.remap) and each wall a
@@ -581,7 +595,6 @@ def render(scene: Scene, camera: Camera | None = None) -> Render:
     its bounding box projects to. Objects are traced exactly against every surface, so their
     masks are exact, and measured with moments from those masks.
     """
-    cam = camera or Camera()
     h, w = cam.height, cam.width
     cc = _camera_cache(cam)
     d = cc["d"]
@@ -739,9 +752,12 @@ def render(scene: Scene, camera: Camera | None = None) -> Render:
         _, buf = cv2.imencode(".jpg", img, [cv2.IMWRITE_JPEG_QUALITY, int(scene.jpeg_quality)])
         img = cv2.imdecode(buf, cv2.IMREAD_COLOR)
 
-    code_img = code.reshape(h, w)
     if cam.upside_down:
         img = cv2.flip(img, -1)
+    if not truth:
+        return Render(img, (), cam)
+    code_img = code.reshape(h, w)
+    if cam.upside_down:
         code_img = code_img[::-1, ::-1]
         windows = [(w - x1, h - y1, w - x0, h - y0) for x0, y0, x1, y1 in windows]
     truths = tuple(_truth(i, obj, code_img, windows[i], scene, cam)

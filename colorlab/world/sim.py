@@ -29,7 +29,8 @@ from ..config import FollowerConfig
 from ..control import MAX_ANGULAR_Z, MAX_LINEAR_X, STOP, Command
 from ..follower import Follower, Reason, Step
 from ..safety import FrameWatchdog, truncate_like_turtlebot3
-from .scene import Camera, Lighting, Obj, Scene, render
+from .scene import Camera, Lighting, Obj, Scene
+from .scene import frame as render_frame
 
 __all__ = [
     "Burger", "camera_frame", "format_rows", "FrameLog", "Metrics", "Scenario", "SimResult",
@@ -164,10 +165,10 @@ def camera_frame(scene: Scene, camera: Camera, render_scale: float) -> np.ndarra
     """A camera frame of the scene, rendered at render_scale and resized to the camera's size,
     so pixel areas (and stop_area) keep the camera's units."""
     if render_scale >= 1.0:
-        return render(scene, camera).image
+        return render_frame(scene, camera)
     small = replace(camera, width=max(16, round(camera.width * render_scale)),
                     height=max(16, round(camera.height * render_scale)))
-    img = render(scene, small).image
+    img = render_frame(scene, small)
     return cv2.resize(img, (camera.width, camera.height), interpolation=cv2.INTER_LINEAR)
 
 
