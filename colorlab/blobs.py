@@ -10,7 +10,10 @@ import numpy as np
 
 from ._validate import check_mask
 
-__all__ = ["Blob", "clean_mask", "find_contours", "largest_blob", "largest_contour", "measure"]
+__all__ = [
+    "Blob", "clean_mask", "clean_region", "contours_in", "find_contours", "largest_blob",
+    "largest_contour", "measure", "pick_largest", "Region", "square",
+]
 
 
 @dataclass(frozen=True)

@@ -16,7 +16,8 @@ import numpy as np
 from ._validate import check_bgr, check_hsv
 
 __all__ = [
-    "color_mask", "ColorSpec", "HSV_LIMITS", "HSVRange", "HUE_MAX", "PRESETS", "resolve", "to_hsv",
+    "color_mask", "ColorSpec", "HSV_LIMITS", "HSVRange", "HUE_MAX", "PRESETS", "resolve", "threshold",
+    "to_hsv",
 ]
 
 HUE_MAX = 179

@@ -14,8 +14,9 @@ from ..follower import Follower
 from .lecture import lecture_callback
 
 __all__ = [
-    "bench_frames", "render_fps", "report", "run", "same_choice", "sample_frames", "sim_speed",
-    "time_per_frame", "tuner_ms",
+    "bench_frames", "interleaved", "profile", "profile_report", "render_fps", "report", "run",
+    "same_choice", "sample_frames", "sim_speed", "STAGES", "sweep_seconds", "time_per_frame",
+    "tuner_ms",
 ]
 
 
@@ -219,8 +220,8 @@ def _follower_stages(follower: Follower, frame: np.ndarray, clock: Callable[[], 
     from .._validate import check_bgr
     from ..blobs import clean_region, contours_in, measure, pick_largest, square
     from ..color import threshold
-    from ..control import drive, steer
     from ..config import FLIPS
+    from ..control import drive, steer
 
     cfg = follower.config
     t = {}

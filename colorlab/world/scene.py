@@ -20,7 +20,7 @@ import cv2
 import numpy as np
 
 __all__ = [
-    "ball_scene", "Camera", "FLOORS", "Lighting", "Obj", "OBJECT_HUES", "ObjectTruth", "paint",
+    "ball_scene", "Camera", "FLOORS", "frame", "Lighting", "Obj", "OBJECT_HUES", "ObjectTruth", "paint",
     "place", "Render", "render", "Scene", "SHAPES", "TEX", "TILE_M",
 ]
 
