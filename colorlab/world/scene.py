@@ -449,6 +449,14 @@ def _noise_bank(h: int, w: int) -> np.ndarray:
     return bank
 
 
+@lru_cache(maxsize=4096)
+def _noise_offset(seed: int) -> tuple[int, int]:
+    """Where frame `seed` takes its window of the noise bank. Seeding a generator costs more
+    than the rest of the noise; a sweep's runs reuse the same seeds, so they are remembered."""
+    oy, ox = (int(v) for v in np.random.default_rng(seed).integers(0, _NOISE_PAD, 2))
+    return oy, ox
+
+
 @lru_cache(maxsize=4)
 def _scaled_noise(h: int, w: int, noise: float) -> np.ndarray:
     """The noise bank times the noise level, once per level (a simulation uses one)."""
@@ -545,25 +553,26 @@ def _top_row(lines: list[np.ndarray], w: int, h: int) -> int:
     return max(0, int(math.floor(min(p[1] for p in poly))) - 1)
 
 
-def _window(cam: Camera, points: np.ndarray) -> tuple[int, int, int, int]:
-    """(x0, y0, x1, y1) pixel window holding the projections of `points` (camera frame, (N, 3)),
-    the whole image when any of them is not in front of the lens."""
+def _window(cam: Camera, points) -> tuple[int, int, int, int]:
+    """(x0, y0, x1, y1) pixel window holding the projections of `points` (camera frame,
+    (x, y, z) each), the whole image when any of them is not in front of the lens."""
     t = math.radians(cam.tilt_deg)
-    x, y, z = points[:, 0], points[:, 1], points[:, 2]
-    fwd = x * math.cos(t) - z * math.sin(t)
-    if fwd.min() <= 1e-3:
-        return 0, 0, cam.width, cam.height
-    f = cam.focal_px
-    u = cam.width / 2 - f * y / fwd
-    v = cam.height / 2 - f * (x * math.sin(t) + z * math.cos(t)) / fwd
-    return (max(0, int(math.floor(u.min())) - 2), max(0, int(math.floor(v.min())) - 2),
-            min(cam.width, int(math.ceil(u.max())) + 2), min(cam.height, int(math.ceil(v.max())) + 2))
+    ct, st, f = math.cos(t), math.sin(t), cam.focal_px
+    us, vs = [], []
+    for x, y, z in points:
+        fwd = x * ct - z * st
+        if fwd <= 1e-3:
+            return 0, 0, cam.width, cam.height
+        us.append(cam.width / 2 - f * y / fwd)
+        vs.append(cam.height / 2 - f * (x * st + z * ct) / fwd)
+    return (max(0, math.floor(min(us)) - 2), max(0, math.floor(min(vs)) - 2),
+            min(cam.width, math.ceil(max(us)) + 2), min(cam.height, math.ceil(max(vs)) + 2))
 
 
-def _box(c: np.ndarray, r: float) -> np.ndarray:
+def _box(c, r: float) -> list[tuple[float, float, float]]:
     """The 8 corners of the cube of half-side r around c."""
-    return np.array([(c[0] + sx * r, c[1] + sy * r, c[2] + sz * r)
-                     for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)])
+    cx, cy, cz = (float(v) for v in c)
+    return [(cx + sx * r, cy + sy * r, cz + sz * r) for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)]
 
 
 def _indices(win: tuple[int, int, int, int], width: int) -> np.ndarray:
@@ -669,8 +678,8 @@ def _render(scene: Scene, cam: Camera, truth: bool) -> Render:
             fall = (c[2] + mount) / ldir[2]
             sx, sy = c[0] - ldir[0] * fall, c[1] - ldir[1] * fall
             reach = obj.bound_radius * 1.02 / ldir[2]
-            corners = np.array([(sx + ex * reach, sy + ey * reach, -mount)
-                                for ex in (-1, 1) for ey in (-1, 1)])
+            corners = [(float(sx) + ex * reach, float(sy) + ey * reach, -mount)
+                       for ex in (-1, 1) for ey in (-1, 1)]
             x0, y0, x1, y1 = win = _window(cam, corners)
             if x1 <= x0 or y1 <= y0:
                 continue
@@ -737,14 +746,13 @@ def _render(scene: Scene, cam: Camera, truth: bool) -> Render:
         flat[idx[mine]] = c[mine] * gain
 
     img = color
-    rng = np.random.default_rng(scene.seed)
     if scene.blur > 0:
         img = cv2.GaussianBlur(img, (0, 0), scene.blur)
     if scene.noise > 0:
         # A random window of a fixed bank of Gaussian noise: the same statistics as fresh
         # noise per frame, at a fraction of the cost (the simulator renders thousands).
         bank = _scaled_noise(h, w, float(scene.noise))
-        oy, ox = (int(v) for v in rng.integers(0, _NOISE_PAD, 2))
+        oy, ox = _noise_offset(scene.seed)
         img = cv2.add(img, bank[oy:oy + h, ox:ox + w], dtype=cv2.CV_8U)
     else:
         img = cv2.add(img, 0.0, dtype=cv2.CV_8U)
