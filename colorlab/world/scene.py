@@ -648,9 +648,10 @@ def _render(scene: Scene, cam: Camera, truth: bool) -> Render:
     color[:top] = 0
     # remap rounds to nearest: m - 0.5 rounds to floor(m), which is trunc(m) for m >= 0; below
     # 0 trunc is one more (the -0.5 is in to_tex)
-    maps = cv2.transform(cc["floor_xy"][top:], to_tex)
-    maps += cv2.threshold(maps, -0.5, 1, cv2.THRESH_BINARY_INV)[1]
+    maps = np.zeros((0, w, 2), np.float32)
     if top < h:
+        maps = cv2.transform(cc["floor_xy"][top:], to_tex)
+        maps += cv2.threshold(maps, -0.5, 1, cv2.THRESH_BINARY_INV)[1]
         color[top:] = cv2.remap(lit_tex, maps, None, cv2.INTER_NEAREST, borderMode=cv2.BORDER_WRAP)
 
     # walls: in wall k's sector of view, where its plane is nearer than the floor's
