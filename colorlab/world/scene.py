@@ -695,7 +695,7 @@ def _render(scene: Scene, cam: Camera, truth: bool) -> Render:
             ts, _ = _intersect(obj, starts, np.broadcast_to(ldir, starts.shape))
             shaded.append(_indices(win, w)[near[np.isfinite(ts)]])
         if shaded:
-            idx = np.unique(np.concatenate(shaded))
+            idx = shaded[0] if len(shaded) == 1 else np.unique(np.concatenate(shaded))
             uv = maps.reshape(-1, 2)[idx - top * w]
             tu = np.rint(uv[:, 0]).astype(np.int64) % TEX
             tv = np.rint(uv[:, 1]).astype(np.int64) % TEX
@@ -715,13 +715,16 @@ def _render(scene: Scene, cam: Camera, truth: bool) -> Render:
         if win[2] <= win[0] or win[3] <= win[1]:
             continue
         cand = _indices(win, w)
+        dc = cc["d_img"][win[1]:win[3], win[0]:win[2]].reshape(-1, 3)
         if dist > rad:
-            cand = cand[d[cand] @ (oc / dist) >= math.cos(math.asin(rad / dist))]
+            inside = dc @ (oc / dist) >= math.cos(math.asin(rad / dist))
+            cand, dc = cand[inside], dc[inside]
         if cand.size == 0:
             continue
-        dc = d[cand]
         t = cc["t_floor"][cand].copy()
         for ncx, ncy, offset, _, _ in walls:
+            if ncx * oc[0] + ncy * oc[1] - offset > rad + 1e-3:
+                continue    # wholly on the room's side of this wall: it is behind every hit
             denom = dc[:, 0] * ncx + dc[:, 1] * ncy
             with np.errstate(divide="ignore", invalid="ignore"):
                 tp = offset / denom
