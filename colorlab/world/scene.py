@@ -1,7 +1,9 @@
 """A synthetic camera: what a Raspberry Pi Camera v2 on a TurtleBot3 Burger sees, with exact truth.
 
-A small ray caster in numpy. The world is ROS-style: x forward, y left, z up, metres; bearings
-are degrees counter-clockwise from the camera's heading (positive = left of centre). Every render
+A small renderer in numpy and OpenCV: objects are ray-traced exactly, floor and walls (planes)
+are drawn as a texture lookup and filled polygons. The world is ROS-style: x forward, y left,
+z up, metres; bearings are degrees counter-clockwise from the camera's heading (positive = left
+of centre). Every render
 returns, per object, the visible mask, bbox, centroid, pixel area, distance and bearing, so
 detectors can be scored exactly. Same scene and seed -> identical bytes.
 
