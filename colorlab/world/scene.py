@@ -3,9 +3,8 @@
 A small renderer in numpy and OpenCV: objects are ray-traced exactly, floor and walls (planes)
 are drawn as a texture lookup and filled polygons. The world is ROS-style: x forward, y left,
 z up, metres; bearings are degrees counter-clockwise from the camera's heading (positive = left
-of centre). Every render
-returns, per object, the visible mask, bbox, centroid, pixel area, distance and bearing, so
-detectors can be scored exactly. Same scene and seed -> identical bytes.
+of centre). Every render returns, per object, the visible mask, bbox, centroid, pixel area,
+distance and bearing, so detectors can be scored exactly. Same scene and seed -> identical bytes.
 
 >>> r = render(ball_scene("red", distance_m=1.0, bearing_deg=0.0))
 >>> r.image.shape, r.target.area > 0, abs(r.target.centroid[0] - 320) < 3
