@@ -147,3 +147,78 @@ def image_to_msg_fields(img: np.ndarray, encoding: str = "bgr8", padding: int = 
         "step": int(row.shape[1]),
         "data": np.ascontiguousarray(row).tobytes(),
     }
+
+
+# --- sensor_msgs/CompressedImage (what image_transport publishes on <image_topic>/compressed) ----
+COMPRESSED_FORMATS = ("jpeg", "png")
+_MAGIC = {b"\xff\xd8\xff": "jpeg", b"\x89PNG\r\n\x1a\n": "png"}
+
+
+def _compressed_size(data: bytes, kind: str) -> tuple[int, int] | None:
+    """(width, height) read from a JPEG or PNG header without decoding it; None if not found."""
+    if kind == "png":
+        if len(data) < 24 or data[12:16] != b"IHDR":
+            return None
+        return int.from_bytes(data[16:20], "big"), int.from_bytes(data[20:24], "big")
+    i = 2                                  # JPEG: walk the markers up to the first start-of-frame
+    while i + 9 < len(data):
+        if data[i] != 0xFF:
+            return None
+        marker = data[i + 1]
+        if marker == 0xFF:                 # fill byte
+            i += 1
+            continue
+        length = int.from_bytes(data[i + 2:i + 4], "big")
+        if 0xC0 <= marker <= 0xCF and marker not in (0xC4, 0xC8, 0xCC):
+            return int.from_bytes(data[i + 7:i + 9], "big"), int.from_bytes(data[i + 5:i + 7], "big")
+        if length < 2:
+            return None
+        i += 2 + length
+    return None
+
+
+def image_from_compressed(msg: Any) -> np.ndarray:
+    """Decode a CompressedImage message (JPEG or PNG, as image_transport's `compressed` sends it)
+    to a BGR uint8 array, with cv2.imdecode.
+
+    `format` is image_transport's text, e.g. "rgb8; jpeg compressed bgr8", or just "jpeg".
+    Raises ValueError naming the problem: not JPEG/PNG (compressedDepth and others), empty or
+    truncated data, a header announcing more than MAX_PIXELS, or data OpenCV cannot decode.
+    The size is read from the header first, so a tiny file cannot make the decoder allocate
+    gigabytes.
+    """
+    fmt = str(_field(msg, "format")).lower()
+    if "compresseddepth" in fmt or (fmt and not any(f in fmt for f in COMPRESSED_FORMATS)):
+        raise ValueError(f"unsupported compressed format {fmt!r}; supported: jpeg, png "
+                         "(image_transport's 'compressed', not 'compressedDepth')")
+    data = bytes(memoryview(_field(msg, "data")).cast("B"))
+    kind = next((k for magic, k in _MAGIC.items() if data.startswith(magic)), None)
+    if kind is None:
+        raise ValueError(f"compressed image data ({len(data)} bytes) is neither JPEG nor PNG")
+    size = _compressed_size(data, kind)
+    if size is None:
+        raise ValueError(f"{kind} data of {len(data)} bytes has no readable image size (truncated?)")
+    w, h = size
+    if w <= 0 or h <= 0:
+        raise ValueError(f"{kind} image has zero size ({w}x{h})")
+    if w * h > MAX_PIXELS:
+        raise ValueError(f"{kind} image of {w}x{h} is larger than {MAX_PIXELS} pixels; refusing it")
+    img = cv2.imdecode(np.frombuffer(data, np.uint8), cv2.IMREAD_COLOR)
+    if img is None or img.ndim != 3 or img.shape[:2] != (h, w):
+        raise ValueError(f"could not decode the {kind} data ({len(data)} bytes, {w}x{h} announced)")
+    return img
+
+
+def compressed_fields(img: np.ndarray, fmt: str = "jpeg", quality: int = 90) -> dict[str, Any]:
+    """The fields of a CompressedImage holding BGR `img` as image_transport would send it.
+
+    Assign with `for k, v in fields.items(): setattr(msg, k, v)`.
+    """
+    bgr = check_bgr(img, "img")
+    if fmt not in COMPRESSED_FORMATS:
+        raise ValueError(f"unsupported compressed format {fmt!r}; supported: jpeg, png")
+    params = [cv2.IMWRITE_JPEG_QUALITY, int(quality)] if fmt == "jpeg" else []
+    ok, buf = cv2.imencode(".jpg" if fmt == "jpeg" else ".png", bgr, params)
+    if not ok:
+        raise ValueError(f"OpenCV could not encode a {bgr.shape[1]}x{bgr.shape[0]} image as {fmt}")
+    return {"format": f"bgr8; {fmt} compressed bgr8", "data": buf.tobytes()}

@@ -29,8 +29,10 @@ def ros(tmp_path):
     domain = next_domain()
     nodes = []
 
-    def start(**params):
-        n = NodeProcess(domain, params, tmp_path)
+    def start(_module=None, _args=(), _env=None, **params):
+        """Start the follower (or `_module`) with these parameters and extra ROS arguments."""
+        n = NodeProcess(domain, params, tmp_path, **({"module": _module} if _module else {}),
+                        args=tuple(_args), env=_env)
         nodes.append(n)
         return n
 

@@ -56,16 +56,31 @@ def param_args(params: dict) -> list[str]:
     return out
 
 
-class NodeProcess:
-    """The color_follower node, started with `python -m color_follower.color_follower_node`."""
+FOLLOWER = "color_follower.color_follower_node"
+GUARD = "color_follower.cmd_vel_guard"
+PROFILE = PKG / "config" / "fastdds_robot.xml"
 
-    def __init__(self, domain: int, params: dict | None = None, log_dir: Path | None = None):
+
+def profile_env(on: bool = True) -> dict[str, str]:
+    """The environment that makes Fast DDS load the robot profile (both names: Humble's 2.6 and
+    the 3.x here read different variables), or that makes sure it does not."""
+    value = str(PROFILE) if on else ""
+    return {"FASTRTPS_DEFAULT_PROFILES_FILE": value, "FASTDDS_DEFAULT_PROFILES_FILE": value}
+
+
+class NodeProcess:
+    """A node of the package as its own process: by default the follower, started with
+    `python -m color_follower.color_follower_node` (the lecture's way)."""
+
+    def __init__(self, domain: int, params: dict | None = None, log_dir: Path | None = None,
+                 module: str = FOLLOWER, args: tuple[str, ...] = (),
+                 env: dict[str, str] | None = None):
         self.log_path = (log_dir or Path("/tmp")) / f"node_{domain}_{time.monotonic_ns()}.log"
         self._log = open(self.log_path, "w")
         self.proc = subprocess.Popen(
-            [sys.executable, "-m", "color_follower.color_follower_node", "--ros-args",
-             *param_args(params or {})],
-            env=ros_env(domain), stdout=self._log, stderr=subprocess.STDOUT, cwd=str(ROOT))
+            [sys.executable, "-m", module, "--ros-args", *param_args(params or {}), *args],
+            env={**ros_env(domain), **(env or {})}, stdout=self._log, stderr=subprocess.STDOUT,
+            cwd=str(ROOT))
 
     def signal(self, sig: int) -> None:
         self.proc.send_signal(sig)

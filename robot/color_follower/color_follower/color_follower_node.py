@@ -2,10 +2,14 @@
 The lecture's color follower as a ROS 2 node: thin rclpy glue over colorlab.Follower.
 
 Topics, node name and parameter names are the lecture's. What the node adds is safety: a stop on
-every bad frame, a watchdog that stops the robot when frames stop arriving, a stop that is
-acknowledged before shutdown on SIGINT and SIGTERM, and debug images only while someone watches.
+every bad frame and on every error in a callback, a watchdog that stops the robot when frames
+stop arriving, a refusal to start (with a stop) on bad parameters, misspelt parameter names or
+a second node of the same name, and a stop that is acknowledged before shutdown on SIGINT and
+SIGTERM. A hard death (SIGKILL, out of memory) is covered only by cmd_vel_guard, a separate
+process the launch file starts between this node and the base.
 """
 
+import difflib
 import json
 import math
 import signal
@@ -16,6 +20,7 @@ import time
 from colorlab import Command, Follower, FollowerConfig, image_from_msg, image_to_msg_fields
 from colorlab import overlay, STOP
 from colorlab.config import READ_ONLY
+from colorlab.rosimg import image_from_compressed
 from colorlab.safety import FrameWatchdog
 import cv2
 from geometry_msgs.msg import Twist
@@ -27,12 +32,22 @@ from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.signals import SignalHandlerOptions
-from sensor_msgs.msg import Image
+from sensor_msgs.msg import CompressedImage, Image
 from std_msgs.msg import String
 
+NODE_NAME = 'color_follower_node'
+DEFAULT_CMD_VEL = '/cmd_vel'
 DEBUG_TOPIC = '/color_follower/debug_image'
 MASK_TOPIC = '/color_follower/mask'
 STATUS_TOPIC = '/color_follower/status'
+# Fast DDS acknowledges a reliable sample at the writer's next heartbeat, every 3 s by default
+# (Humble's 2.6 and the 3.x here alike): measured 1.9-3.0 s on loopback. 4 s covers one period.
+ACK_WAIT_S = 4.0
+# How long to look for another live follower of the same name before driving: its status
+# comes once a second, and discovery on loopback takes well under a second here.
+DUPLICATE_WINDOW_S = 2.0
+# Parameters every rclpy node may be given besides the follower's own.
+ROS_PARAMS = ('use_sim_time', 'start_type_description_service')
 _TYPES = {
     'str': ParameterType.PARAMETER_STRING,
     'int': ParameterType.PARAMETER_INTEGER,
@@ -41,18 +56,43 @@ _TYPES = {
 }
 
 
+class StartRefused(Exception):
+    """The node will not drive: why, and the topic the stop must still go to."""
+
+    def __init__(self, reason, topic=DEFAULT_CMD_VEL):
+        """Keep the reason for the log and the command topic for the stop."""
+        super().__init__(reason)
+        self.topic = topic
+
+
 def descriptor(spec):
-    """Describe one FollowerConfig field, with its range for rqt sliders."""
+    """Describe one FollowerConfig field, with its range for rqt sliders.
+
+    Numbers are dynamically typed, so `ros2 param set ... linear_speed 0` (an integer for a
+    double) reaches FollowerConfig, which converts it losslessly or refuses it with the reason.
+    """
     d = ParameterDescriptor(
         name=spec.name, type=_TYPES[spec.kind],
         description=spec.description, additional_constraints='allowed: ' + spec.allowed(),
-        read_only=spec.name in READ_ONLY)
+        read_only=spec.name in READ_ONLY, dynamic_typing=spec.kind in ('int', 'float'))
     if spec.choices is None and spec.kind == 'float':
         d.floating_point_range = [FloatingPointRange(
             from_value=float(spec.low), to_value=float(spec.high), step=0.0)]
     elif spec.choices is None and spec.kind == 'int':
         d.integer_range = [IntegerRange(from_value=int(spec.low), to_value=int(spec.high), step=1)]
     return d
+
+
+def unknown_parameters(names):
+    """Say which names are not parameters of the follower, with a 'did you mean' for each."""
+    known = [spec.name for spec in FollowerConfig.params()]
+    out = []
+    for name in sorted(names):
+        if name in known or name in ROS_PARAMS or name.startswith('qos_overrides.'):
+            continue
+        close = difflib.get_close_matches(name, known, n=1, cutoff=0.6)
+        out.append(f'{name!r} (did you mean {close[0]!r}?)' if close else repr(name))
+    return out
 
 
 def twist(cmd):
@@ -63,100 +103,173 @@ def twist(cmd):
     return msg
 
 
+def scaled(img, scale):
+    """The image resized by `scale`, never to zero pixels (a 1x1 frame at 0.5 stays 1x1)."""
+    if scale >= 1.0:
+        return img
+    h, w = img.shape[:2]
+    size = (max(1, round(w * scale)), max(1, round(h * scale)))
+    return cv2.resize(img, size, interpolation=cv2.INTER_AREA)
+
+
 class ColorFollowerNode(Node):
     """Subscribes to camera images, publishes /cmd_vel, and the debug and mask images."""
 
     def __init__(self):
-        super().__init__('color_follower_node')
-        for spec in FollowerConfig.params():
-            default = list(spec.default) if spec.kind == 'int3' else spec.default
-            self.declare_parameter(spec.name, default, descriptor(spec))
-        values = {spec.name: self.get_parameter(spec.name).value
-                  for spec in FollowerConfig.params()}
-        config = FollowerConfig.from_mapping(values)        # invalid start-up values raise here
+        """Declare and check the parameters, then create the topics; StartRefused if invalid."""
+        super().__init__(NODE_NAME)
+        overrides = dict(getattr(self, '_parameter_overrides', {}))   # same attribute in Humble
+        topic = overrides.get('cmd_vel_topic')
+        self.cmd_topic = topic.value if topic is not None and isinstance(
+            topic.value, str) and topic.value else DEFAULT_CMD_VEL
+        self.cmd_pub = self.create_publisher(Twist, self.cmd_topic, 10)   # reliable
+        try:
+            unknown = unknown_parameters(overrides)
+            if unknown:
+                raise ValueError('unknown parameter(s) ' + ', '.join(unknown))
+            for spec in FollowerConfig.params():
+                default = list(spec.default) if spec.kind == 'int3' else spec.default
+                self.declare_parameter(spec.name, default, descriptor(spec))
+            values = {spec.name: self.get_parameter(spec.name).value
+                      for spec in FollowerConfig.params()}
+            config = FollowerConfig.from_mapping(values)
+        except Exception as exc:  # values, types, ranges, names: all end in a stopped robot
+            raise StartRefused(f'invalid parameters, not starting: {exc}', self.cmd_topic) from exc
         self.follower = Follower(config)
         self.watchdog = FrameWatchdog(config.frame_timeout, start=time.monotonic())
         self._stopped_for_timeout = False
         self._last_timeout_stop = 0.0
+        self.starting = True            # until another_follower() has looked: no driving
 
         # The newest frame is the one that matters: best effort, a queue of one.
         image_qos = QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT,
                                history=HistoryPolicy.KEEP_LAST)
-        self.cmd_pub = self.create_publisher(Twist, config.cmd_vel_topic, 10)   # reliable
+        compressed = config.image_topic.rstrip('/').endswith('/compressed')
+        self.decode = image_from_compressed if compressed else image_from_msg
         self.debug_pub = self.create_publisher(Image, DEBUG_TOPIC, 1)
         self.mask_pub = self.create_publisher(Image, MASK_TOPIC, 1)
         self.image_sub = self.create_subscription(
-            Image, config.image_topic, self.on_image, image_qos)
+            CompressedImage if compressed else Image, config.image_topic, self.on_image,
+            image_qos)
         self.status_pub = self.create_publisher(String, STATUS_TOPIC, 10)
-        self.counts = {'frames': 0, 'bad_frames': 0, 'commands': 0, 'stops': 0,
+        self.counts = {'frames': 0, 'bad_frames': 0, 'errors': 0, 'commands': 0, 'stops': 0,
                        'debug_images': 0, 'debug_bytes': 0, 'reason': 'starting'}
         self.add_on_set_parameters_callback(self.on_parameters)
         self.timer = self.create_timer(min(0.05, config.frame_timeout / 4), self.on_timer)
         self.status_timer = self.create_timer(1.0, self.publish_status)
         self.stop()
-        self.get_logger().info(f'following {config.target_color} on {config.image_topic}, '
-                               f'commands on {config.cmd_vel_topic}')
+        kind = 'CompressedImage' if compressed else 'Image'
+        self.get_logger().info(f'following {config.target_color} on {config.image_topic} '
+                               f'({kind}), commands on {self.cmd_topic}')
+
+    # --- start-up ---------------------------------------------------------------------------
+    def another_follower(self, executor, window_s=DUPLICATE_WINDOW_S):
+        """Whether another live node with this node's full name runs: the graph shows the name
+        and a status message (once a second from any running follower) arrives within
+        `window_s`. A node killed moments ago stays in the graph until its lease ends, but
+        sends no status, so a restart after a crash is not refused."""
+        me = (self.get_name(), self.get_namespace())
+        heard = []
+        sub = self.create_subscription(String, STATUS_TOPIC, heard.append, 10)
+        end = time.monotonic() + window_s
+        try:
+            while time.monotonic() < end:
+                executor.spin_once(timeout_sec=0.05)
+                if heard and self.get_node_names_and_namespaces().count(me) > 1:
+                    return True
+            return False
+        finally:
+            self.destroy_subscription(sub)
+            self.starting = False
 
     # --- commands ---------------------------------------------------------------------------
     def publish(self, cmd):
+        """Publish one command and count it."""
         self.cmd_pub.publish(twist(cmd))
         self.counts['commands'] += 1
         self.counts['stops'] += cmd.is_stop
 
     def stop(self):
+        """Publish a zero Twist."""
         self.publish(STOP)
 
-    def stop_and_wait(self, timeout_s=1.0):
-        """Publish a zero Twist and wait until every subscriber acknowledged it."""
-        self.stop()
-        return self.cmd_pub.wait_for_all_acked(Duration(seconds=timeout_s))
+    def failed(self, where, exc):
+        """Any error in a callback: stop the robot, count it, say so (throttled), keep running."""
+        self.counts['errors'] += 1
+        self.counts['reason'] = f'error in {where}'
+        try:
+            self.stop()
+        finally:
+            self.get_logger().error(
+                f'error #{self.counts["errors"]} in {where}, stopping: '
+                f'{type(exc).__name__}: {exc}', throttle_duration_sec=2.0)
 
     # --- callbacks --------------------------------------------------------------------------
     def on_image(self, msg):
+        """Decode, step the follower, publish its command and (if watched) the debug images."""
+        if self.starting:
+            return
         self.watchdog.frame(time.monotonic())
         self._stopped_for_timeout = False
         self.counts['frames'] += 1
         try:
-            frame = image_from_msg(msg)
-            step = self.follower.step(frame)
-        except ValueError as exc:
-            self.stop()
-            self.counts['bad_frames'] += 1
-            self.counts['reason'] = 'bad frame'
-            self.get_logger().error(f'bad frame, stopping: {exc}', throttle_duration_sec=2.0)
-            return
-        self.counts['reason'] = str(step.reason)
-        cmd = step.command
-        if not (math.isfinite(cmd.linear_x) and math.isfinite(cmd.angular_z)):
-            cmd = STOP                      # Command cannot be NaN; kept as a last line of defence
-        self.publish(cmd)
-        self.publish_debug(step, msg.header)
+            try:
+                frame = self.decode(msg)
+                step = self.follower.step(frame)
+            except ValueError as exc:
+                self.stop()
+                self.counts['bad_frames'] += 1
+                self.counts['reason'] = 'bad frame'
+                self.get_logger().error(f'bad frame #{self.counts["bad_frames"]}, stopping: '
+                                        f'{exc}', throttle_duration_sec=2.0)
+                return
+            self.counts['reason'] = str(step.reason)
+            cmd = step.command
+            if not (math.isfinite(cmd.linear_x) and math.isfinite(cmd.angular_z)):
+                cmd = STOP                  # Command cannot be NaN; kept as a last line of defence
+            self.publish(cmd)
+            self.publish_debug(step, msg.header)
+        except Exception as exc:  # noqa: B902 - any error must end in a stop, not a dead node
+            self.failed('the frame callback', exc)
 
     def on_timer(self):
-        now = time.monotonic()
-        if not self.watchdog.expired(now):
-            return
-        # stop once at expiry, then once a second while frames stay away
-        if not self._stopped_for_timeout or now - self._last_timeout_stop >= 1.0:
-            self.stop()
-            if not self._stopped_for_timeout:
-                self.get_logger().warn(
-                    f'no camera frame for {self.watchdog.timeout:.2f} s: stopping',
-                    throttle_duration_sec=5.0)
-            self._stopped_for_timeout = True
-            self._last_timeout_stop = now
-            self.counts['reason'] = 'frame timeout'
+        """Watchdog: stop once when frames stay away, then once a second."""
+        try:
+            now = time.monotonic()
+            if self.starting or not self.watchdog.expired(now):
+                return
+            if not self._stopped_for_timeout or now - self._last_timeout_stop >= 1.0:
+                self.stop()
+                if not self._stopped_for_timeout:
+                    self.get_logger().warn(
+                        f'no camera frame for {self.watchdog.timeout:.2f} s: stopping',
+                        throttle_duration_sec=5.0)
+                self._stopped_for_timeout = True
+                self._last_timeout_stop = now
+                self.counts['reason'] = 'frame timeout'
+        except Exception as exc:  # noqa: B902
+            self.failed('the watchdog', exc)
 
     def publish_status(self):
         """Publish counters as JSON once a second: what the node did, for people and tests."""
-        status = dict(self.counts, target_color=self.follower.config.target_color)
-        self.status_pub.publish(String(data=json.dumps(status)))
+        if self.starting:
+            return                      # silent while looking for another follower's status
+        try:
+            status = dict(self.counts, target_color=self.follower.config.target_color)
+            self.status_pub.publish(String(data=json.dumps(status)))
+        except Exception as exc:  # noqa: B902
+            self.failed('the status timer', exc)
 
     def on_parameters(self, params):
-        changes = {p.name: p.value for p in params}    # FollowerConfig coerces arrays
+        """Validate a live change with FollowerConfig; refuse it with the reason."""
         try:
+            unknown = unknown_parameters(p.name for p in params)
+            if unknown:
+                return SetParametersResult(
+                    successful=False, reason='unknown parameter(s) ' + ', '.join(unknown))
+            changes = {p.name: p.value for p in params}    # FollowerConfig coerces types
             config = self.follower.config.replace(**changes)
-        except ValueError as exc:
+        except Exception as exc:  # noqa: B902 - ValueError, or a type rclpy let through
             return SetParametersResult(successful=False, reason=str(exc))
         # Applied from the next frame: callbacks run one at a time on this executor.
         self.follower.config = config
@@ -165,18 +278,18 @@ class ColorFollowerNode(Node):
 
     # --- debug images -----------------------------------------------------------------------
     def wants(self, publisher):
+        """Whether to publish on `publisher` now (publish_debug, and its subscribers)."""
         mode = self.follower.config.publish_debug
         return mode == 'always' or (mode == 'auto' and publisher.get_subscription_count() > 0)
 
     def publish_debug(self, step, header):
+        """Publish the overlay and the mask, scaled by debug_scale, to whoever watches."""
         scale = self.follower.config.debug_scale
         for pub, make, enc in ((self.debug_pub, lambda: overlay(None, step), 'bgr8'),
                                (self.mask_pub, lambda: step.mask, 'mono8')):
             if not self.wants(pub):
                 continue
-            img = make()
-            if scale < 1.0:
-                img = cv2.resize(img, None, fx=scale, fy=scale, interpolation=cv2.INTER_AREA)
+            img = scaled(make(), scale)
             out = Image()
             out.header = header
             for key, value in image_to_msg_fields(img, enc).items():
@@ -186,46 +299,110 @@ class ColorFollowerNode(Node):
             self.counts['debug_bytes'] += len(out.data)
 
 
+def stop_and_wait(node, pub, topic, wait_s=ACK_WAIT_S):
+    """Publish a zero Twist and wait until every subscriber acknowledged it; log what happened."""
+    readers = pub.get_subscription_count()
+    t0 = time.monotonic()
+    pub.publish(twist(Command(0.0, 0.0)))
+    acked = pub.wait_for_all_acked(Duration(seconds=wait_s))
+    ms = 1000 * (time.monotonic() - t0)
+    if readers == 0:
+        node.get_logger().warn(f'sent a stop on {topic}, but nothing subscribes to it')
+    elif acked:
+        node.get_logger().info(f'sent a stop on {topic}: acknowledged by {readers} '
+                               f'subscriber(s) after {ms:.0f} ms')
+    else:
+        node.get_logger().error(f'sent a stop on {topic}: not acknowledged by all {readers} '
+                                f'subscriber(s) within {wait_s:.1f} s; check the robot')
+    return acked
+
+
 def main(args=None):
-    # rclpy's own handlers would shut the context down before we could send the last stop.
-    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    """Run the node; every way out (refusal, signal, error) ends in an acknowledged stop."""
+    argv = sys.argv if args is None else list(args)
     stop_requested = threading.Event()
     for sig in (signal.SIGINT, signal.SIGTERM):
         signal.signal(sig, lambda *_: stop_requested.set())
     try:
-        node = ColorFollowerNode()
-    except Exception as exc:  # invalid values, wrong types, ranges: all end in a stopped robot
-        _emergency_stop(exc)
-        rclpy.try_shutdown()
+        # rclpy's own handlers would shut the context down before we could send the last stop.
+        rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
+    except Exception as exc:  # a missing or malformed --params-file, a bad -p: rcl refuses
+        _emergency_stop(StartRefused(
+            f'cannot read the ROS arguments, not starting: {exc}', _topic_from_args(argv)),
+            _remaps_only(argv))
         sys.exit(2)
     executor = SingleThreadedExecutor()
-    executor.add_node(node)
+    try:
+        node = ColorFollowerNode()
+        executor.add_node(node)
+        if node.another_follower(executor):
+            raise StartRefused(
+                f'another node named {node.get_fully_qualified_name()} is already running; '
+                'two followers would both drive. Stop the other one, or start this one with '
+                '--ros-args -r __node:=another_name', node.cmd_topic)
+    except StartRefused as exc:
+        _emergency_stop(exc)
+        sys.exit(2)
+    except Exception as exc:  # noqa: B902 - anything else at start-up still stops the robot
+        _emergency_stop(StartRefused(f'not starting: {type(exc).__name__}: {exc}'))
+        sys.exit(2)
     try:
         while rclpy.ok() and not stop_requested.is_set():
             executor.spin_once(timeout_sec=0.05)
     except ExternalShutdownException:
         pass
     finally:
-        acked = node.stop_and_wait()
-        note = '' if acked else ' (no subscriber acknowledged it)'
-        node.get_logger().info('sent the last stop' + note)
+        stop_and_wait(node, node.cmd_pub, node.cmd_topic)
         executor.remove_node(node)
         node.destroy_node()
         rclpy.try_shutdown()
 
 
-def _emergency_stop(exc):
-    """Invalid start-up parameters: say why, and still leave the robot stopped."""
-    node = Node('color_follower_node')
-    node.get_logger().error(f'invalid parameters, not starting: {exc}')
-    pub = node.create_publisher(Twist, '/cmd_vel', 10)
+def _topic_from_args(argv):
+    """cmd_vel_topic as `-p` or a readable --params-file sets it, else the default."""
+    topic = DEFAULT_CMD_VEL
+    for i, arg in enumerate(argv[:-1]):
+        nxt = argv[i + 1]
+        if arg in ('-p', '--param') and nxt.startswith('cmd_vel_topic:='):
+            return nxt.split(':=', 1)[1].strip('"\'') or topic
+        if arg == '--params-file':
+            try:
+                import yaml
+                with open(nxt) as f:
+                    doc = yaml.safe_load(f)
+                for key in (NODE_NAME, '/' + NODE_NAME, '/**'):
+                    value = doc[key]['ros__parameters'].get('cmd_vel_topic')
+                    if isinstance(value, str) and value:
+                        topic = value
+            except Exception:  # noqa: B902,S110 - unreadable: the default is all we know
+                pass
+    return topic
+
+
+def _remaps_only(argv):
+    """The program name and the remappings of argv: what is left to init rclpy for a stop."""
+    remaps = [arg for i, arg in enumerate(argv[1:], 1)
+              if ':=' in arg and argv[i - 1] in ('-r', '--remap')]
+    return argv[:1] + (['--ros-args'] + [x for r in remaps for x in ('-r', r)] if remaps else [])
+
+
+def _emergency_stop(refusal, init_args=None):
+    """Refusing to start: say why, and still leave the robot stopped on the configured topic."""
+    if init_args is not None:
+        try:
+            rclpy.init(args=init_args, signal_handler_options=SignalHandlerOptions.NO)
+        except Exception:  # noqa: B902 - even the remappings were unreadable
+            rclpy.init(args=init_args[:1], signal_handler_options=SignalHandlerOptions.NO)
+    node = Node(NODE_NAME)
+    node.get_logger().error(str(refusal))
+    pub = node.create_publisher(Twist, refusal.topic, 10)
     # give discovery up to 2 s to find the robot's base, so the stop is not sent to nobody
     deadline = time.monotonic() + 2.0
     while pub.get_subscription_count() == 0 and time.monotonic() < deadline:
         time.sleep(0.05)
-    pub.publish(twist(Command(0.0, 0.0)))
-    pub.wait_for_all_acked(Duration(seconds=1.0))
+    stop_and_wait(node, pub, refusal.topic)
     node.destroy_node()
+    rclpy.try_shutdown()
 
 
 if __name__ == '__main__':
