@@ -147,6 +147,30 @@ class Tester:
         self.node.create_subscription(
             String, "/color_follower/status", lambda m: self.status.append(json.loads(m.data)), 10)
         self._debug_sub = None
+        self._compressed: dict = {}
+
+    def listen(self, topic: str) -> list[Received]:
+        """Another base: a reliable Twist subscriber on `topic`; returns the list it fills."""
+        from geometry_msgs.msg import Twist
+
+        got: list[Received] = []
+        self.node.create_subscription(
+            Twist, topic, lambda m: got.append(Received(time.monotonic(), m.linear.x, m.angular.z)), 50)
+        return got
+
+    def publish_compressed(self, fields: dict, topic: str = "/camera/image_raw/compressed") -> None:
+        """Publish a sensor_msgs/CompressedImage (best effort, as image_transport's camera does)."""
+        from rclpy.qos import QoSProfile, ReliabilityPolicy
+        from sensor_msgs.msg import CompressedImage
+
+        if topic not in self._compressed:
+            self._compressed[topic] = self.node.create_publisher(
+                CompressedImage, topic, QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT))
+        msg = CompressedImage()
+        msg.header.frame_id = "camera"
+        msg.format = fields["format"]
+        msg.data = fields["data"]
+        self._compressed[topic].publish(msg)
 
     def subscribe_debug(self, on: bool = True) -> None:
         if on and self._debug_sub is None:

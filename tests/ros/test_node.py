@@ -105,13 +105,15 @@ def test_signal_while_turning_leaves_the_robot_stopped(ros, sig):
         t.feed(LEFT, 0.8)
         assert t.cmds and t.cmds[-1].angular > 0.1, f"run {run}: not turning before the signal"
         node.signal(sig)
-        end = time.monotonic() + 5
+        end = time.monotonic() + 8
         while node.proc.poll() is None and time.monotonic() < end:
             t.spin(0.05)
         t.spin(0.3)
         assert node.wait(5) == 0, node.log()
         last = t.cmds[-1]
         assert (last.linear, last.angular) == (0.0, 0.0), f"run {run}: last /cmd_vel was {last}"
+        # the wait is sized from measurement (Fast DDS acks at its 3 s heartbeat): every run acked
+        assert "sent a stop on /cmd_vel: acknowledged by 1 subscriber(s) after" in node.log()
         t.wait_for(lambda: t.node.count_publishers("/cmd_vel") == 0, 10, "the node to leave")
         t.status.clear()
 

@@ -135,7 +135,7 @@ def main(args=None):
         topic = given.value if given is not None and isinstance(given.value, str) else (
             PARAMS['output_topic'][0])
         pub = fallback.create_publisher(Twist, topic or PARAMS['output_topic'][0], 10)
-        end = time.monotonic() + 2.0
+        end = time.monotonic() + 4.0         # discovery: a burst, then every 3 s
         while pub.get_subscription_count() == 0 and time.monotonic() < end:
             time.sleep(0.05)
         pub.publish(Twist())

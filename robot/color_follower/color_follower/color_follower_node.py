@@ -46,6 +46,10 @@ ACK_WAIT_S = 4.0
 # How long to look for another live follower of the same name before driving: its status
 # comes once a second, and discovery on loopback takes well under a second here.
 DUPLICATE_WINDOW_S = 2.0
+STATUS_WAIT_S = 4.0     # once the name is seen: time for its status subscription to match
+# How long a refusing node waits for the base to be discovered (Fast DDS announces a new
+# participant in a burst, then every 3 s: measured 0.15-2.9 s when both start together).
+DISCOVERY_WAIT_S = 4.0
 # Parameters every rclpy node may be given besides the follower's own.
 ROS_PARAMS = ('use_sim_time', 'start_type_description_service')
 _TYPES = {
@@ -171,12 +175,15 @@ class ColorFollowerNode(Node):
         me = (self.get_name(), self.get_namespace())
         heard = []
         sub = self.create_subscription(String, STATUS_TOPIC, heard.append, 10)
-        end = time.monotonic() + window_s
+        t0 = time.monotonic()
+        end = t0 + window_s
         try:
             while time.monotonic() < end:
                 executor.spin_once(timeout_sec=0.05)
-                if heard and self.get_node_names_and_namespaces().count(me) > 1:
-                    return True
+                if self.get_node_names_and_namespaces().count(me) > 1:
+                    if heard:
+                        return True
+                    end = max(end, t0 + STATUS_WAIT_S)   # the name is there: is it alive?
             return False
         finally:
             self.destroy_subscription(sub)
@@ -396,8 +403,9 @@ def _emergency_stop(refusal, init_args=None):
     node = Node(NODE_NAME)
     node.get_logger().error(str(refusal))
     pub = node.create_publisher(Twist, refusal.topic, 10)
-    # give discovery up to 2 s to find the robot's base, so the stop is not sent to nobody
-    deadline = time.monotonic() + 2.0
+    # Give discovery time to find the robot's base, so the stop is not sent to nobody: when
+    # both start together the first announcements can miss, and the next come 3 s later.
+    deadline = time.monotonic() + DISCOVERY_WAIT_S
     while pub.get_subscription_count() == 0 and time.monotonic() < deadline:
         time.sleep(0.05)
     stop_and_wait(node, pub, refusal.topic)
