@@ -101,7 +101,7 @@ def test_signal_while_turning_leaves_the_robot_stopped(ros, sig):
     start, t = ros
     for run in range(3):
         node = start()
-        t.wait_for(lambda: t.node.count_publishers("/cmd_vel") > 0, 15, "the node")
+        t.wait_for_node()                       # publisher matched and spinning (status)
         t.feed(LEFT, 0.8)
         assert t.cmds and t.cmds[-1].angular > 0.1, f"run {run}: not turning before the signal"
         node.signal(sig)
