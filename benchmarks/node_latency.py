@@ -1,5 +1,8 @@
-"""Frame-in to /cmd_vel-out latency of the real node over DDS on loopback, and the image bytes it
-publishes per frame with and without a debug subscriber. Run inside a private network namespace:
+"""Frame-in to /cmd_vel-out latency of the real node over DDS on loopback, the image bytes it
+publishes per frame with and without a debug subscriber, then frame_delivery.py: frames
+delivered at 30 Hz with and without the robot's Fast DDS profile (60 s each; --delivery-seconds
+or COLORLAB_DELIVERY_SECONDS to change), and the CompressedImage decode cost. Run inside a
+private network namespace:
 
     ./kit bench
     unshare -n sh -c 'ip link set lo up && .venv/bin/python benchmarks/node_latency.py'   # by hand
@@ -7,6 +10,8 @@ publishes per frame with and without a debug subscriber. Run inside a private ne
 
 from __future__ import annotations
 
+import argparse
+import os
 import statistics
 import sys
 import time
@@ -58,7 +63,12 @@ def bytes_per_frame(t: Tester, frames: list[dict], debug: bool) -> float:
     return (end["debug_bytes"] - start["debug_bytes"]) / max(1, frames_seen)
 
 
-def main() -> int:
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description="node latency and frame delivery over DDS")
+    ap.add_argument("--delivery-seconds", type=float,
+                    default=float(os.environ.get("COLORLAB_DELIVERY_SECONDS", "60")),
+                    help="run length of each frame-delivery configuration (0 skips it)")
+    args = ap.parse_args(argv)
     ok, why = isolated()
     if not ok:
         print(f"not run: {why}")
@@ -89,6 +99,10 @@ def main() -> int:
     finally:
         t.close()
         node.close()
+    if args.delivery_seconds > 0:
+        import frame_delivery
+
+        return frame_delivery.main(["--seconds", str(args.delivery_seconds)])
     return 0
 
 

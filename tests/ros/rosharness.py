@@ -20,6 +20,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[2]
 PKG = ROOT / "robot" / "color_follower"
 _domains = itertools.count(11)
+PROFILE_VARS = ("FASTRTPS_DEFAULT_PROFILES_FILE", "FASTDDS_DEFAULT_PROFILES_FILE")
 
 
 def isolated() -> tuple[bool, str]:
@@ -41,7 +42,7 @@ def next_domain() -> int:
 
 
 def ros_env(domain: int) -> dict[str, str]:
-    env = dict(os.environ)
+    env = {k: v for k, v in os.environ.items() if k not in PROFILE_VARS}   # Fast DDS defaults
     env.update(ROS_DOMAIN_ID=str(domain), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST",
                RMW_IMPLEMENTATION="rmw_fastrtps_cpp", PYTHONUNBUFFERED="1",
                PYTHONPATH=os.pathsep.join([str(PKG), str(ROOT), env.get("PYTHONPATH", "")]))
@@ -62,10 +63,9 @@ PROFILE = PKG / "config" / "fastdds_robot.xml"
 
 
 def profile_env(on: bool = True) -> dict[str, str]:
-    """The environment that makes Fast DDS load the robot profile (both names: Humble's 2.6 and
-    the 3.x here read different variables), or that makes sure it does not."""
-    value = str(PROFILE) if on else ""
-    return {"FASTRTPS_DEFAULT_PROFILES_FILE": value, "FASTDDS_DEFAULT_PROFILES_FILE": value}
+    """The variables that make Fast DDS load the robot profile (Humble's Fast DDS 2.6 reads the
+    first, the 3.x here the second); ros_env() leaves both unset."""
+    return {name: str(PROFILE) for name in PROFILE_VARS} if on else {}
 
 
 class NodeProcess:
