@@ -33,8 +33,8 @@ def camera(seconds: float, rate: float) -> dict:
     """Publish frames at `rate` for `seconds` once someone subscribes; report what was sent."""
     import rclpy
     from rclpy.qos import QoSProfile, ReliabilityPolicy
-    from sensor_msgs.msg import Image
     from rosharness import frame_fields
+    from sensor_msgs.msg import Image
 
     fields = frame_fields("red", 20.0, 0.8, size=SIZE, padding=128)
     rclpy.init()
@@ -155,6 +155,10 @@ def decode_cost(repeats: int = 200) -> dict:
     return out
 
 
+def _pct(n: int | None, sent: int) -> str:
+    return f"{n:5d}/{sent} ({100 * n / sent:5.1f}%)" if n is not None and sent else "n/a"
+
+
 def report(results: list[dict], cost: dict | None = None) -> str:
     lines = [f"camera frames delivered on one host ({SIZE[0]}x{SIZE[1]} rgb8, "
              f"{results[0].get('bytes', 0) / 1e6:.2f} MB, {RATE_HZ:.0f} Hz, "
@@ -163,10 +167,8 @@ def report(results: list[dict], cost: dict | None = None) -> str:
         name = "robot profile (fastdds_robot.xml)" if r["profile"] else "Fast DDS defaults       "
         sent = r.get("sent") or 0
 
-        def pct(n):
-            return f"{n:5d}/{sent} ({100 * n / sent:5.1f}%)" if n is not None and sent else "n/a"
-        lines.append(f"  {name}  best-effort subscriber {pct(r.get('received'))}, "
-                     f"follower node {pct(r.get('node_frames'))}")
+        lines.append(f"  {name}  best-effort subscriber {_pct(r.get('received'), sent)}, "
+                     f"follower node {_pct(r.get('node_frames'), sent)}")
         if r.get("xml_errors"):
             lines.append(f"    XML errors: {r['xml_errors'][:3]}")
     if cost:
