@@ -9,6 +9,7 @@ from __future__ import annotations
 import importlib.util
 import os
 import time
+import xml.etree.ElementTree as ET
 from collections.abc import Mapping
 from dataclasses import dataclass
 
@@ -64,6 +65,79 @@ def check_localhost(env: Mapping[str, str]) -> Check:
         return Check("discovery", False, "limited to this machine: the robot and the remote PC "
                      "will not see each other", "unset ROS_LOCALHOST_ONLY ROS_AUTOMATIC_DISCOVERY_RANGE")
     return Check("discovery", True, "across the network")
+
+
+PROFILE_VARS = ("FASTRTPS_DEFAULT_PROFILES_FILE", "FASTDDS_DEFAULT_PROFILES_FILE")
+"""Humble's Fast DDS 2.6 reads the first; Fast DDS 3 (newer ROS 2, the PyPI wheels) the second."""
+MIN_SEGMENT = 2 * 640 * 480 * 3
+"""The shared-memory segment must hold at least two raw 640x480 rgb8 frames."""
+_PROFILE_FIX = ("export FASTRTPS_DEFAULT_PROFILES_FILE=$(ros2 pkg prefix color_follower)/share/"
+                "color_follower/config/fastdds_robot.xml; export "
+                "FASTDDS_DEFAULT_PROFILES_FILE=$FASTRTPS_DEFAULT_PROFILES_FILE (the launch file "
+                "sets both itself)")
+
+
+def _local(tag: str) -> str:
+    return tag.rsplit("}", 1)[-1]
+
+
+def _shm_segment(path: str) -> tuple[int | None, str]:
+    """The segment size of the SHM transport a default participant profile uses, and why not."""
+    try:
+        root = ET.parse(path).getroot()
+    except (OSError, ET.ParseError) as exc:
+        return None, f"{path}: cannot read it as XML ({exc})"
+    elems = list(root.iter())
+    shm = {}
+    for d in (e for e in elems if _local(e.tag) == "transport_descriptor"):
+        fields = {_local(c.tag): (c.text or "").strip() for c in d}
+        if fields.get("type") == "SHM":
+            try:
+                shm[fields.get("transport_id", "")] = int(fields.get("segment_size", "524288"))
+            except ValueError:
+                return None, f"{path}: segment_size {fields.get('segment_size')!r} is not a number"
+    for p in (e for e in elems if _local(e.tag) == "participant"):
+        if p.get("is_default_profile") != "true":
+            continue
+        used = [(t.text or "").strip() for t in p.iter() if _local(t.tag) == "transport_id"]
+        sizes = [shm[u] for u in used if u in shm]
+        if sizes:
+            return max(sizes), ""
+    return None, f"{path}: no default participant profile uses an SHM transport"
+
+
+def check_profile(env: Mapping[str, str], rmem_max_path: str = "/proc/sys/net/core/rmem_max") -> Check:
+    """Fast DDS's robot profile: a shared-memory segment big enough for raw camera frames."""
+    rmw = env.get("RMW_IMPLEMENTATION", "") or "rmw_fastrtps_cpp"
+    if rmw != "rmw_fastrtps_cpp":
+        return Check("Fast DDS profile", True, f"{rmw}: the Fast DDS profile does not apply")
+    given = {v: env.get(v, "") for v in PROFILE_VARS if env.get(v)}
+    if not given:
+        return Check("Fast DDS profile", False, "not set: 640x480 frames (0.9 MB) exceed Fast DDS's "
+                     "512 KB shared-memory segment and are lost over fragmented UDP (17-21% "
+                     "arrived at 30 Hz here)", _PROFILE_FIX)
+    if len(set(given.values())) > 1:
+        return Check("Fast DDS profile", False, f"the variables disagree: {given}", _PROFILE_FIX)
+    path = next(iter(given.values()))
+    segment, why = _shm_segment(path)
+    if segment is None:
+        return Check("Fast DDS profile", False, why, _PROFILE_FIX)
+    if segment < MIN_SEGMENT:
+        return Check("Fast DDS profile", False, f"{path}: shared-memory segment {segment:,} bytes "
+                     f"holds less than two 640x480 rgb8 frames ({MIN_SEGMENT:,})", _PROFILE_FIX)
+    detail = f"{path}: shared-memory segment {segment / 2**20:.0f} MB"
+    missing = [v for v in PROFILE_VARS if v not in given]
+    fix = f"also export {missing[0]}={path} (Humble reads one name, newer Fast DDS the other)" \
+        if missing else ""
+    try:
+        rmem = int(open(rmem_max_path).read().split()[0])
+    except (OSError, ValueError, IndexError):
+        rmem = None
+    if rmem is not None and rmem < 4 * 2**20:
+        detail += f"; the kernel caps socket buffers at {rmem:,} bytes"
+        fix = (fix + "; " if fix else "") + ("sudo sysctl -w net.core.rmem_max=4194304 "
+                                             "net.core.wmem_max=4194304")
+    return Check("Fast DDS profile", True, detail, fix)
 
 
 def check_numpy(find_spec=importlib.util.find_spec) -> Check:
@@ -122,7 +196,8 @@ def check_camera(topic: str = CAMERA_TOPIC, listen_s: float = 3.0,
                          "check ROS_DOMAIN_ID matches")
         if "sensor_msgs/msg/Image" not in types:
             return Check("camera topic", False, f"{topic} has type {', '.join(types)}",
-                         "the follower needs sensor_msgs/msg/Image (not CompressedImage)")
+                         "the follower reads sensor_msgs/msg/Image, or CompressedImage on a "
+                         "topic ending in /compressed (image_topic:=/camera/image_raw/compressed)")
         got: list = []
         node.create_subscription(Image, topic, lambda m: got.append((time.monotonic(), m)),
                                  qos_profile_sensor_data)
@@ -153,7 +228,8 @@ def check_camera(topic: str = CAMERA_TOPIC, listen_s: float = 3.0,
 def run(env: Mapping[str, str] | None = None, camera: bool = True, topic: str = CAMERA_TOPIC,
         listen_s: float = 3.0) -> list[Check]:
     env = os.environ if env is None else env
-    checks = [check_domain(env), check_rmw(env), check_localhost(env), check_numpy(), check_opencv()]
+    checks = [check_domain(env), check_rmw(env), check_localhost(env), check_profile(env),
+              check_numpy(), check_opencv()]
     if camera:
         checks.append(check_camera(topic, listen_s))
     return checks

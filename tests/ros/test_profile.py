@@ -1,0 +1,67 @@
+"""The robot's Fast DDS profile: preflight's check of it, and real processes that load it."""
+
+import sys
+from pathlib import Path
+
+from rosharness import PROFILE, frame_fields, profile_env
+
+from colorlab.tools.preflight import MIN_SEGMENT, check_profile
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "benchmarks"))
+FULL_LEFT = frame_fields("red", 20.0, 0.8, size=(640, 480), padding=128)
+
+
+def test_preflight_accepts_the_shipped_profile_and_says_what_is_missing(tmp_path):
+    rmem = tmp_path / "rmem_max"
+    rmem.write_text("4194304\n")
+    ok = check_profile(profile_env(True), str(rmem))
+    assert ok.ok and "8 MB" in ok.detail and not ok.fix, ok.line()
+    only_humble = check_profile({"FASTRTPS_DEFAULT_PROFILES_FILE": str(PROFILE)}, str(rmem))
+    assert only_humble.ok and "FASTDDS_DEFAULT_PROFILES_FILE" in only_humble.fix
+    rmem.write_text("212992\n")
+    capped = check_profile(profile_env(True), str(rmem))
+    assert capped.ok and "net.core.rmem_max=4194304" in capped.fix
+    unset = check_profile({})
+    assert not unset.ok and "fastdds_robot.xml" in unset.fix
+    assert check_profile({"RMW_IMPLEMENTATION": "rmw_cyclonedds_cpp"}).ok
+
+
+def test_preflight_refuses_small_missing_or_broken_profiles(tmp_path):
+    small = tmp_path / "small.xml"
+    small.write_text(PROFILE.read_text().replace("8388608", str(MIN_SEGMENT - 1)))
+    c = check_profile({"FASTRTPS_DEFAULT_PROFILES_FILE": str(small)})
+    assert not c.ok and "less than two 640x480" in c.detail
+    broken = tmp_path / "broken.xml"
+    broken.write_text(PROFILE.read_text()[:300])
+    c = check_profile({"FASTDDS_DEFAULT_PROFILES_FILE": str(broken)})
+    assert not c.ok and "cannot read it as XML" in c.detail
+    c = check_profile({"FASTRTPS_DEFAULT_PROFILES_FILE": str(tmp_path / "none.xml")})
+    assert not c.ok
+    no_shm = tmp_path / "udp_only.xml"
+    no_shm.write_text(PROFILE.read_text().replace("<transport_id>colorlab_shm</transport_id>\n", "", 1))
+    c = check_profile({"FASTRTPS_DEFAULT_PROFILES_FILE": str(no_shm)})
+    assert not c.ok and "no default participant profile uses an SHM transport" in c.detail
+
+
+def test_follower_and_camera_with_the_profile_loaded_follow_full_size_frames(ros):
+    start, t = ros
+    node = start(_env=profile_env(True))
+    t.wait_for_node()
+    last = t.feed(FULL_LEFT, 2.0)
+    t.spin(0.3)
+    moving = [c for c in t.cmds if c.t > last - 2.0 and (c.linear or c.angular)]
+    assert moving and all(c.angular > 0.1 for c in moving)
+    assert "XMLPARSER" not in node.log()          # Fast DDS parsed the profile without a word
+
+
+def test_frame_delivery_benchmark_runs_short(tmp_path):
+    """The benchmark itself (a few seconds here; 60 s per configuration in ./kit bench)."""
+    import frame_delivery
+
+    results = [frame_delivery.run(2.0, profile=p, log_dir=tmp_path) for p in (False, True)]
+    for r in results:
+        assert r["sent"] > 30 and r["subscribers"] == 2
+        assert 0 <= r["received"] <= r["sent"] and 0 <= r["node_frames"] <= r["sent"]
+    assert results[1]["xml_errors"] == []
+    text = frame_delivery.report(results)
+    assert "robot profile" in text and "Fast DDS defaults" in text
