@@ -33,7 +33,7 @@ PARAMS = {
 
 
 def finite(msg):
-    """The command if every field is a finite number, else a zero Twist."""
+    """Return the command if every field is a finite number, else a zero Twist."""
     values = (msg.linear.x, msg.linear.y, msg.linear.z,
               msg.angular.x, msg.angular.y, msg.angular.z)
     return msg if all(math.isfinite(v) for v in values) else Twist()

@@ -70,7 +70,8 @@ class StartRefused(Exception):
 
 
 def descriptor(spec):
-    """Describe one FollowerConfig field, with its range for rqt sliders.
+    """
+    Describe one FollowerConfig field, with its range for rqt sliders.
 
     Numbers are dynamically typed, so `ros2 param set ... linear_speed 0` (an integer for a
     double) reaches FollowerConfig, which converts it losslessly or refuses it with the reason.
@@ -108,7 +109,7 @@ def twist(cmd):
 
 
 def scaled(img, scale):
-    """The image resized by `scale`, never to zero pixels (a 1x1 frame at 0.5 stays 1x1)."""
+    """Resize the image by `scale`, never to zero pixels (a 1x1 frame at 0.5 stays 1x1)."""
     if scale >= 1.0:
         return img
     h, w = img.shape[:2]
@@ -168,10 +169,13 @@ class ColorFollowerNode(Node):
 
     # --- start-up ---------------------------------------------------------------------------
     def another_follower(self, executor, window_s=DUPLICATE_WINDOW_S):
-        """Whether another live node with this node's full name runs: the graph shows the name
-        and a status message (once a second from any running follower) arrives within
-        `window_s`. A node killed moments ago stays in the graph until its lease ends, but
-        sends no status, so a restart after a crash is not refused."""
+        """
+        Tell whether another live node with this node's full name runs.
+
+        Live: the graph shows the name and a status message (once a second from any running
+        follower) arrives within `window_s`. A node killed moments ago stays in the graph until
+        its lease ends, but sends no status, so a restart after a crash is not refused.
+        """
         me = (self.get_name(), self.get_namespace())
         heard = []
         sub = self.create_subscription(String, STATUS_TOPIC, heard.append, 10)
@@ -387,7 +391,7 @@ def _topic_from_args(argv):
 
 
 def _remaps_only(argv):
-    """The program name and the remappings of argv: what is left to init rclpy for a stop."""
+    """Keep the program name and the remappings of argv: enough to init rclpy for a stop."""
     remaps = [arg for i, arg in enumerate(argv[1:], 1)
               if ':=' in arg and argv[i - 1] in ('-r', '--remap')]
     return argv[:1] + (['--ros-args'] + [x for r in remaps for x in ('-r', r)] if remaps else [])
