@@ -15,7 +15,10 @@ import numpy as np
 
 from ._validate import check_bgr
 
-__all__ = ["bytes_per_pixel", "ENCODINGS", "image_from_msg", "image_to_msg_fields", "MAX_PIXELS"]
+__all__ = [
+    "bytes_per_pixel", "COMPRESSED_FORMATS", "compressed_fields", "ENCODINGS", "image_from_compressed",
+    "image_from_msg", "image_to_msg_fields", "MAX_PIXELS",
+]
 
 # encoding -> bytes per pixel, for every encoding image_from_msg decodes
 _CHANNELS = {

@@ -17,7 +17,7 @@ from ..config import CAMERA_TOPIC
 
 __all__ = [
     "Check", "check_camera", "check_domain", "check_localhost", "check_numpy", "check_opencv",
-    "check_rmw", "run",
+    "check_profile", "check_rmw", "MIN_SEGMENT", "PROFILE_VARS", "run",
 ]
 
 

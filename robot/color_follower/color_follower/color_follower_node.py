@@ -19,7 +19,7 @@ import time
 
 from colorlab import Command, Follower, FollowerConfig, image_from_msg, image_to_msg_fields
 from colorlab import overlay, STOP
-from colorlab.config import READ_ONLY
+from colorlab.config import READ_ONLY, read_params_file
 from colorlab.rosimg import image_from_compressed
 from colorlab.safety import FrameWatchdog
 import cv2
@@ -378,15 +378,11 @@ def _topic_from_args(argv):
             return nxt.split(':=', 1)[1].strip('"\'') or topic
         if arg == '--params-file':
             try:
-                import yaml
-                with open(nxt) as f:
-                    doc = yaml.safe_load(f)
-                for key in (NODE_NAME, '/' + NODE_NAME, '/**'):
-                    value = doc[key]['ros__parameters'].get('cmd_vel_topic')
-                    if isinstance(value, str) and value:
-                        topic = value
-            except Exception:  # noqa: B902,S110 - unreadable: the default is all we know
-                pass
+                value = read_params_file(nxt).get('cmd_vel_topic')
+            except Exception:  # noqa: B902 - unreadable: the default is all we know
+                continue
+            if isinstance(value, str) and value:
+                topic = value
     return topic
 
 
