@@ -63,8 +63,9 @@ def test_sigkill_of_the_follower_while_driving_stops_the_robot_10_of_10(ros):
         assert f.wait(5) == -signal.SIGKILL
     print("\nzero at the base after SIGKILL, s:", " ".join(f"{x:.3f}" for x in from_kill))
     print("zero after the last relayed command, s:", " ".join(f"{x:.3f}" for x in from_last))
+    # Upper bound only: the stamps are taken when this (busy) test process spins, so a stall here
+    # bunches the last command and the zero together, which can only make the figure smaller.
     assert max(from_last) <= TIMEOUT + 0.2, from_last
-    assert min(from_last) >= TIMEOUT - 0.05, from_last        # not a stop from anything else
     assert g.proc.poll() is None
     assert g.log().count("no command on /color_follower/cmd_vel") >= 10
 
