@@ -20,6 +20,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[2]
 PKG = ROOT / "robot" / "color_follower"
 _domains = itertools.count(11)
+PROFILE_VARS = ("FASTRTPS_DEFAULT_PROFILES_FILE", "FASTDDS_DEFAULT_PROFILES_FILE")
 
 
 def isolated() -> tuple[bool, str]:
@@ -41,7 +42,7 @@ def next_domain() -> int:
 
 
 def ros_env(domain: int) -> dict[str, str]:
-    env = dict(os.environ)
+    env = {k: v for k, v in os.environ.items() if k not in PROFILE_VARS}   # Fast DDS defaults
     env.update(ROS_DOMAIN_ID=str(domain), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST",
                RMW_IMPLEMENTATION="rmw_fastrtps_cpp", PYTHONUNBUFFERED="1",
                PYTHONPATH=os.pathsep.join([str(PKG), str(ROOT), env.get("PYTHONPATH", "")]))
@@ -56,16 +57,30 @@ def param_args(params: dict) -> list[str]:
     return out
 
 
-class NodeProcess:
-    """The color_follower node, started with `python -m color_follower.color_follower_node`."""
+FOLLOWER = "color_follower.color_follower_node"
+GUARD = "color_follower.cmd_vel_guard"
+PROFILE = PKG / "config" / "fastdds_robot.xml"
 
-    def __init__(self, domain: int, params: dict | None = None, log_dir: Path | None = None):
+
+def profile_env(on: bool = True) -> dict[str, str]:
+    """The variables that make Fast DDS load the robot profile (Humble's Fast DDS 2.6 reads the
+    first, the 3.x here the second); ros_env() leaves both unset."""
+    return {name: str(PROFILE) for name in PROFILE_VARS} if on else {}
+
+
+class NodeProcess:
+    """A node of the package as its own process: by default the follower, started with
+    `python -m color_follower.color_follower_node` (the lecture's way)."""
+
+    def __init__(self, domain: int, params: dict | None = None, log_dir: Path | None = None,
+                 module: str = FOLLOWER, args: tuple[str, ...] = (),
+                 env: dict[str, str] | None = None):
         self.log_path = (log_dir or Path("/tmp")) / f"node_{domain}_{time.monotonic_ns()}.log"
         self._log = open(self.log_path, "w")
         self.proc = subprocess.Popen(
-            [sys.executable, "-m", "color_follower.color_follower_node", "--ros-args",
-             *param_args(params or {})],
-            env=ros_env(domain), stdout=self._log, stderr=subprocess.STDOUT, cwd=str(ROOT))
+            [sys.executable, "-m", module, "--ros-args", *param_args(params or {}), *args],
+            env={**ros_env(domain), **(env or {})}, stdout=self._log, stderr=subprocess.STDOUT,
+            cwd=str(ROOT))
 
     def signal(self, sig: int) -> None:
         self.proc.send_signal(sig)
@@ -132,6 +147,30 @@ class Tester:
         self.node.create_subscription(
             String, "/color_follower/status", lambda m: self.status.append(json.loads(m.data)), 10)
         self._debug_sub = None
+        self._compressed: dict = {}
+
+    def listen(self, topic: str) -> list[Received]:
+        """Another base: a reliable Twist subscriber on `topic`; returns the list it fills."""
+        from geometry_msgs.msg import Twist
+
+        got: list[Received] = []
+        self.node.create_subscription(
+            Twist, topic, lambda m: got.append(Received(time.monotonic(), m.linear.x, m.angular.z)), 50)
+        return got
+
+    def publish_compressed(self, fields: dict, topic: str = "/camera/image_raw/compressed") -> None:
+        """Publish a sensor_msgs/CompressedImage (best effort, as image_transport's camera does)."""
+        from rclpy.qos import QoSProfile, ReliabilityPolicy
+        from sensor_msgs.msg import CompressedImage
+
+        if topic not in self._compressed:
+            self._compressed[topic] = self.node.create_publisher(
+                CompressedImage, topic, QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT))
+        msg = CompressedImage()
+        msg.header.frame_id = "camera"
+        msg.format = fields["format"]
+        msg.data = fields["data"]
+        self._compressed[topic].publish(msg)
 
     def subscribe_debug(self, on: bool = True) -> None:
         if on and self._debug_sub is None:
