@@ -1,0 +1,299 @@
+"""The student's kernel in a bubblewrap sandbox: an unprivileged user, no capabilities, its own PID
+namespace and /proc, no network, a clean environment, a read-only view of the system and only
+its own scratch folder writable, under limits on memory, CPU time, processes and file size.
+
+`python -m colorlab_grading.sandbox CONNECTION_FILE` is the kernelspec's argv: jupyter_client
+starts it (as the grader, root), it prepares the scratch folder, lowers the limits, becomes the
+grader user and execs bwrap, so the process jupyter_client watches is bwrap itself.
+
+Why these choices (all measured on this machine, see the README's isolation section):
+- The kernel is bwrap's `--as-pid-1` inside `--unshare-pid`. ipykernel starts its parent poller
+  (which exits when getppid() becomes 1) only when JPY_PARENT_PID is set (kernelapp.init_poller);
+  `--clearenv` removes it, so the kernel no longer mistakes its PID namespace for an orphaning.
+  When pid 1 dies the kernel tears the whole namespace down: forked children die with it.
+- The time-limit interrupt is a message (`interrupt_mode: message`): jupyter_client sends
+  interrupt_request on the control channel and ipykernel signals itself with SIGINT
+  (kernelbase._send_interrupt_children). A signal to bwrap's process group, jupyter_client's
+  default, would kill bwrap and with it the kernel (that was the old "scores 0" at the limit).
+- With its own network namespace the kernel cannot reach the grader's TCP ports, so the kernel
+  talks over ZeroMQ ipc (unix sockets) in the per-job runtime folder (KernelManager.transport).
+- bwrap runs privileged (as root) and hands the kernel to setpriv, which becomes the grader
+  user: an unprivileged bwrap could not bind a Python installed under /root (0700).
+- RLIMIT_NPROC counts per real uid, so every parallel job gets its own grader user: one
+  student's fork flood cannot use up another's process budget.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import pwd
+import resource
+import shutil
+import subprocess
+import sys
+from dataclasses import dataclass
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent.parent
+LIBRARY = ROOT / "colorlab"
+USER_PREFIX = "colorlab-grade"
+MAX_JOBS = 8
+
+# Limits of one student's kernel (and everything it starts). Address space: numpy + OpenCV + the
+# kernel reserve ~1.2 GB of virtual memory here, so 2 GiB leaves ~0.8 GB for the student's data
+# and refuses a 3 GB allocation. Processes: a kernel uses ~20 tasks (threads count); 64 lets
+# a student start a few helpers and stops a fork flood. CPU: a backstop per process; the
+# per-cell wall-clock limit is what students meet first.
+LIMITS = {
+    "RLIMIT_AS": 2 * 1024**3,
+    "RLIMIT_NPROC": 64,
+    "RLIMIT_CPU": 600,
+    "RLIMIT_FSIZE": 256 * 1024**2,
+    "RLIMIT_CORE": 0,
+}
+
+
+def user_name(slot: int) -> str:
+    return f"{USER_PREFIX}{slot}"
+
+
+def ensure_users(n: int) -> list[int]:
+    """uids of the grader users colorlab-grade1..n, created (system users, no home, no login)
+    when missing. Creating them needs root; so does starting a kernel as one of them."""
+    uids = []
+    for slot in range(1, n + 1):
+        name = user_name(slot)
+        try:
+            uids.append(pwd.getpwnam(name).pw_uid)
+            continue
+        except KeyError:
+            pass
+        if os.geteuid() != 0:
+            raise RuntimeError(f"the grader user {name} does not exist and only root can create it")
+        useradd = shutil.which("useradd") or "/usr/sbin/useradd"
+        run = subprocess.run([useradd, "--system", "--no-create-home", "--user-group",
+                              "--shell", "/usr/sbin/nologin", name], capture_output=True, text=True)
+        if run.returncode != 0 and "already exists" not in run.stderr:
+            raise RuntimeError(f"useradd {name} failed: {run.stderr.strip()}")
+        uids.append(pwd.getpwnam(name).pw_uid)
+    return uids
+
+
+def ro_paths() -> list[str]:
+    """What the kernel may read: the system, this Python and its environment, the library."""
+    paths = ["/usr", "/lib", "/lib64", "/bin", "/sbin", "/etc", sys.base_prefix, sys.prefix,
+             str(LIBRARY)]
+    return [p for p in dict.fromkeys(paths) if os.path.exists(p)]
+
+
+def bwrap_args(scratch: Path, runtime: Path) -> list[str]:
+    """bwrap's options for one kernel: scratch is its only writable folder (home, cwd and /tmp).
+
+    bwrap runs as root (privileged mode: it can bind a Python that lives under /root, 0700) and
+    keeps only CAP_SETUID/CAP_SETGID/CAP_SETPCAP for the command, which is `setpriv` (see as_user): it
+    becomes the grader user, clears the bounding set and sets no_new_privs, then execs the
+    kernel, so the kernel holds no capability at all and is pid 1 of its namespace."""
+    args = ["--unshare-pid", "--unshare-net", "--unshare-ipc", "--unshare-uts",
+            "--unshare-cgroup-try", "--die-with-parent", "--new-session", "--as-pid-1",
+            "--cap-drop", "ALL", "--cap-add", "CAP_SETUID", "--cap-add", "CAP_SETGID",
+            "--cap-add", "CAP_SETPCAP",
+            "--clearenv", "--proc", "/proc", "--dev", "/dev"]
+    paths = ro_paths()
+    parents = sorted({str(q) for p in [*paths, str(runtime), "/home/student"] for q in Path(p).parents
+                      if str(q) != "/"}, key=len)
+    for d in parents:                        # bwrap would create missing parents as 0700
+        args += ["--perms", "0755", "--dir", d]
+    for p in paths:
+        args += ["--ro-bind", p, p]
+    # The runtime folder holds this kernel's connection file and ipc sockets (they must be
+    # created by the kernel, hence writable); it is private to this grading job.
+    args += ["--bind", str(runtime), str(runtime),
+             "--bind", str(scratch), "/home/student", "--symlink", "/home/student", "/tmp",
+             "--remount-ro", "/dev", "--remount-ro", "/",
+             "--chdir", "/home/student"]
+    env = {"HOME": "/home/student", "TMPDIR": "/home/student", "MPLCONFIGDIR": "/home/student",
+           "MPLBACKEND": "Agg", "PATH": f"{Path(sys.executable).parent}:/usr/bin:/bin",
+           "LANG": "C.UTF-8", "PYTHONNOUSERSITE": "1", "PYTHONDONTWRITEBYTECODE": "1",
+           "OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "NBGRADER_EXECUTION": "autograde"}
+    for k, v in env.items():
+        args += ["--setenv", k, v]
+    return args
+
+
+def runtime_base() -> Path:
+    """Where jobs' runtime folders go: not under /tmp, which is the scratch folder inside."""
+    for base in ("/run", "/var/tmp"):
+        if os.access(base, os.W_OK):
+            d = Path(base) / "colorlab-grading"
+            d.mkdir(mode=0o711, exist_ok=True)
+            return d
+    raise RuntimeError("no writable /run or /var/tmp for the grading jobs' runtime folders")
+
+
+def scratch_for(connection_file: str | Path) -> Path:
+    """The scratch folder of the kernel with this connection file (the judge writes the
+    grader's inputs there just before it asks for outputs, and reads the outputs back)."""
+    c = Path(connection_file)
+    return c.with_name(c.stem + ".scratch")
+
+
+def _limit() -> None:
+    """Lower the hard limits (inherited through bwrap and setpriv by the kernel and its children;
+    root's bwrap is exempt from RLIMIT_NPROC, the grader user is not)."""
+    for name, value in LIMITS.items():
+        resource.setrlimit(getattr(resource, name), (value, value))
+
+
+def as_user(uid: int) -> list[str]:
+    """The command prefix that drops root inside the sandbox, for good."""
+    gid = pwd.getpwuid(uid).pw_gid
+    return [shutil.which("setpriv") or "/usr/bin/setpriv", f"--reuid={uid}", f"--regid={gid}",
+            "--clear-groups", "--inh-caps=-all", "--bounding-set=-all", "--no-new-privs"]
+
+
+def launch(connection_file: str) -> None:
+    """Become the kernel: scratch folder, limits, grader user, then exec bwrap + ipykernel."""
+    uid = int(os.environ["COLORLAB_SANDBOX_UID"])
+    conn = Path(connection_file).resolve()
+    runtime = conn.parent
+    info = json.loads(conn.read_text())
+    if info.get("transport") != "ipc":
+        raise SystemExit("colorlab sandbox: the kernel must use ipc transport (no network inside)")
+    for p in runtime.iterdir():              # anything an earlier student's kernel left behind
+        try:
+            if p.lstat().st_uid == uid:
+                shutil.rmtree(p) if p.is_dir() and not p.is_symlink() else p.unlink()
+        except OSError:
+            pass
+    scratch = scratch_for(conn)
+    shutil.rmtree(scratch, ignore_errors=True)
+    scratch.mkdir(mode=0o755)           # bwrap (root without capabilities) must enter it
+    os.chown(scratch, uid, pwd.getpwuid(uid).pw_gid)
+    # The kernel creates its ipc sockets ("<connection stem>-ipc-<port>") next to the connection
+    # file, so the job's runtime folder belongs to the job's grader user; leftovers are removed
+    # above, and kernels of one job run one after the other.
+    os.chown(runtime, uid, pwd.getpwuid(uid).pw_gid)
+    os.chmod(runtime, 0o700)
+    os.chmod(conn, 0o644)
+    bwrap = shutil.which("bwrap")
+    assert bwrap
+    argv = [bwrap, *bwrap_args(scratch, runtime), *as_user(uid), sys.executable, "-m",
+            "ipykernel_launcher", "-f", str(conn), "--HistoryManager.hist_file=:memory:"]
+    if os.environ.get('COLORLAB_SANDBOX_DEBUG'):
+        print(argv, file=sys.stderr)
+    _limit()
+    os.execv(bwrap, argv)
+
+
+# --- what holds here -----------------------------------------------------------------------
+
+@dataclass
+class Capabilities:
+    missing: list[str]
+    measured: dict[str, str]
+
+    @property
+    def ok(self) -> bool:
+        return not self.missing
+
+
+_PROBE = r"""
+import os, resource, socket
+st = dict(l.split(":\t", 1) for l in open("/proc/self/status").read().splitlines() if ":\t" in l)
+net = sorted(os.listdir("/sys/class/net")) if os.path.isdir("/sys/class/net") else []
+try:
+    socket.create_connection(("1.1.1.1", 53), timeout=1); reach = "yes"
+except OSError:
+    reach = "no"
+def writable(p):
+    try:
+        open(p, "w").close(); os.unlink(p); return "yes"
+    except OSError:
+        return "no"
+print("uid", os.getuid()); print("pid", os.getpid())
+print("capeff", st["CapEff"].strip()); print("capbnd", st["CapBnd"].strip())
+print("procs", len([p for p in os.listdir("/proc") if p.isdigit()]))
+print("env", ",".join(sorted(os.environ)))
+print("network", reach)
+print("root_writable", writable("/colorlab-probe"))
+print("scratch_writable", writable("/home/student/probe"))
+print("as", resource.getrlimit(resource.RLIMIT_AS)[0])
+print("nproc", resource.getrlimit(resource.RLIMIT_NPROC)[0])
+print("cpu", resource.getrlimit(resource.RLIMIT_CPU)[0])
+"""
+
+
+def check(slots: int = 1) -> Capabilities:
+    """Start a throw-away sandbox with every option and measure what holds inside it; each
+    property that does not hold is named in `missing` (then `--sandbox on` refuses to grade)."""
+    missing: list[str] = []
+    measured: dict[str, str] = {}
+    if not shutil.which("bwrap"):
+        return Capabilities(["bubblewrap (apt install bubblewrap)"], measured)
+    if not shutil.which("setpriv"):
+        return Capabilities(["setpriv (util-linux), to drop root inside the sandbox"], measured)
+    if os.geteuid() != 0:
+        return Capabilities(["root, to start each kernel as an unprivileged grader user "
+                             f"({USER_PREFIX}N) with its own process limit"], measured)
+    try:
+        uid = ensure_users(slots)[0]
+    except RuntimeError as exc:
+        return Capabilities([str(exc)], measured)
+    import tempfile
+
+    with tempfile.TemporaryDirectory(prefix="check-", dir=runtime_base()) as tmp:
+        runtime, scratch = Path(tmp) / "rt", Path(tmp) / "scratch"
+        runtime.mkdir()
+        scratch.mkdir()
+        os.chown(scratch, uid, -1)
+        os.chmod(tmp, 0o755)
+        argv = [shutil.which("bwrap"), *bwrap_args(scratch, runtime), *as_user(uid),
+                sys.executable, "-c", _PROBE]
+        try:
+            run = subprocess.run(argv, capture_output=True, text=True, timeout=60, preexec_fn=_limit)
+        except subprocess.TimeoutExpired:
+            return Capabilities(["a sandbox that starts (bwrap timed out)"], measured)
+    if run.returncode != 0:
+        return Capabilities([f"bwrap with user and PID namespaces ({run.stderr.strip()[:200]})"], measured)
+    measured = dict(line.split(" ", 1) for line in run.stdout.splitlines() if " " in line)
+    expect = {
+        "uid": (lambda v: v == str(uid), "an unprivileged uid"),
+        "pid": (lambda v: v == "1", "its own PID namespace"),
+        "capeff": (lambda v: int(v, 16) == 0, "no capabilities"),
+        "capbnd": (lambda v: int(v, 16) == 0, "an empty capability bounding set"),
+        "procs": (lambda v: int(v) <= 2, "its own /proc"),
+        "network": (lambda v: v == "no", "no network"),
+        "root_writable": (lambda v: v == "no", "a read-only file system"),
+        "scratch_writable": (lambda v: v == "yes", "a writable scratch folder"),
+        "as": (lambda v: int(v) == LIMITS["RLIMIT_AS"], "a memory limit (RLIMIT_AS)"),
+        "nproc": (lambda v: int(v) == LIMITS["RLIMIT_NPROC"], "a process limit (RLIMIT_NPROC)"),
+        "cpu": (lambda v: int(v) == LIMITS["RLIMIT_CPU"], "a CPU-time limit (RLIMIT_CPU)"),
+    }
+    for key, (ok, what) in expect.items():
+        if key not in measured or not ok(measured[key]):
+            missing.append(f"{what} (measured {key}={measured.get(key, '?')})")
+    env = set(measured.get("env", "").split(","))
+    leaked = env - {"HOME", "TMPDIR", "MPLCONFIGDIR", "MPLBACKEND", "PATH", "LANG", "PYTHONNOUSERSITE",
+                    "PYTHONDONTWRITEBYTECODE", "OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS",
+                    "NBGRADER_EXECUTION", "LC_CTYPE", "",
+                    # set inside: bwrap's --chdir sets PWD; the venv's ROS-wheels .pth sets
+                    # these two for its own libraries and re-executes Python
+                    "PWD", "LD_LIBRARY_PATH", "_ROS_WHEELS_BOOTSTRAP_COMPLETE"}
+    if leaked:
+        missing.append(f"a clean environment (leaked: {', '.join(sorted(leaked))})")
+    return Capabilities(missing, measured)
+
+
+def write_kernelspec(spec_dir: Path) -> str:
+    """The kernelspec nbgrader's Execute uses when the sandbox is on; returns its name."""
+    d = spec_dir / "kernels" / "colorlab-sandbox"
+    d.mkdir(parents=True, exist_ok=True)
+    (d / "kernel.json").write_text(json.dumps({
+        "argv": [sys.executable, "-m", "colorlab_grading.sandbox", "{connection_file}"],
+        "display_name": "colorlab sandbox", "language": "python", "interrupt_mode": "message"}))
+    return "colorlab-sandbox"
+
+
+if __name__ == "__main__":
+    launch(sys.argv[1])
