@@ -29,6 +29,23 @@ c.OverwriteCells.add_missing_cells = True
 c.IgnorePattern.enabled = True
 c.IgnorePattern.pattern = r"(?m)^.*(Warning|warnings\.warn).*$\n?"
 
+# The kit's verdicts: JudgedExecute replaces nbgrader's Execute (graded cells are judged in the
+# grader's process, see colorlab_grading/judge.py); CapOutputBytes caps output by size, not lines.
+from colorlab_grading.judge import CapOutputBytes, JudgedExecute  # noqa: E402
+from nbconvert.preprocessors import ClearMetadataPreprocessor  # noqa: E402
+from nbgrader.preprocessors import (  # noqa: E402
+    AssignLatePenalties,
+    CheckCellMetadata,
+    IgnorePattern,
+    LimitOutput,
+    SaveAutoGrades,
+)
+
+c.Autograde.autograde_preprocessors = [JudgedExecute, IgnorePattern, ClearMetadataPreprocessor, LimitOutput,
+                                       CapOutputBytes, SaveAutoGrades, AssignLatePenalties, CheckCellMetadata]
+c.JudgedExecute.timeout = c.Execute.timeout
+c.JudgedExecute.interrupt_on_timeout = True
+
 c.ClearSolutions.code_stub = {"python": "# YOUR CODE HERE\nraise NotImplementedError()"}
 c.Autograde.create_student = True
 

@@ -149,40 +149,9 @@ def collect(course: Course, folder: str | Path, assignment: str) -> Collected:
 # --- the sandbox --------------------------------------------------------------------------------
 
 def sandbox_available() -> bool:
-    bwrap = shutil.which("bwrap")
-    if not bwrap:
-        return False
-    return subprocess.run([bwrap, "--ro-bind", "/", "/", "--dev", "/dev", "true"],
-                          capture_output=True).returncode == 0
-
-
-def _sandbox_kernel(spec_dir: Path, runtime: Path) -> None:
-    """A kernelspec whose kernel runs inside bubblewrap, seeing only what grading needs: the
-    system and Python (read only), the colorlab library (read only) and its own connection
-    file. Its working folder and /tmp are fresh and empty for every kernel, so nothing one
-    student leaves behind reaches the next. Not exercises/, the gradebook, any submission, nor
-    the autograded notebook itself (cells reach the kernel over its channels, not a file)."""
-    import shlex
-
-    ro = ["/usr", "/lib", "/lib64", "/bin", "/sbin", "/etc", sys.base_prefix, sys.prefix,
-          str(ROOT / "colorlab")]
-    # A fresh /tmp first: later binds may live under /tmp and must land on top of it. No new
-    # PID namespace: the kernel watches its parent's PID and would think it had exited.
-    args = ["--die-with-parent", "--unshare-ipc", "--unshare-uts", "--new-session",
-            "--proc", "/proc", "--dev", "/dev", "--tmpfs", "/tmp"]
-    for p in dict.fromkeys(ro):
-        if os.path.exists(p):
-            args += ["--ro-bind", p, p]
-    args += ["--tmpfs", "/home/student", "--ro-bind", str(runtime), str(runtime),
-             "--setenv", "HOME", "/tmp", "--setenv", "MPLCONFIGDIR", "/tmp",
-             "--setenv", "MPLBACKEND", "Agg", "--chdir", "/home/student"]
-    script = ("exec " + " ".join(shlex.quote(a) for a in [shutil.which("bwrap"), *args])
-              + ' --ro-bind "$0" "$0" ' + shlex.quote(sys.executable) + ' -m ipykernel_launcher -f "$0"')
-    d = spec_dir / "kernels" / "colorlab-sandbox"
-    d.mkdir(parents=True, exist_ok=True)
-    (d / "kernel.json").write_text(json.dumps(
-        {"argv": ["/bin/sh", "-c", script, "{connection_file}"], "display_name": "colorlab sandbox",
-         "language": "python"}))
+    """True when every property of the sandbox holds here (see sandbox.check)."""
+    from . import sandbox
+    return sandbox.check().ok
 
 
 # --- autograde ----------------------------------------------------------------------------------
@@ -254,32 +223,46 @@ def autograde(course: Course, assignment: str, jobs: int = 2, sandbox: bool | No
         if (course.root / "submitted").is_dir() else []
     problems_file = course.root / "submitted" / f".{assignment}-problems.json"
     problems = json.loads(problems_file.read_text()) if problems_file.exists() else {}
-    use_sandbox = sandbox_available() if sandbox is None else sandbox
-    if use_sandbox and not sandbox_available():
-        raise RuntimeError("the sandbox needs bubblewrap (apt install bubblewrap)")
+    from . import sandbox as sb
+    from .checks import BOOKS
+    from .scan import scan_notebook
+
+    caps = sb.check(max(1, jobs)) if sandbox is not False else None
+    if sandbox is True and caps is not None and not caps.ok:
+        raise RuntimeError("--sandbox on: refusing to grade, this machine cannot give the student's "
+                           "kernel: " + "; ".join(caps.missing))
+    use_sandbox = bool(caps and caps.ok)
+    uids = sb.ensure_users(max(1, jobs)) if use_sandbox else []
     per_cell = cell_timeout or int(os.environ.get("COLORLAB_CELL_TIMEOUT", "60"))
     done: list[str] = []
     start_all = time.monotonic()
     failed: dict[str, str] = {}
 
-    def grade_chunk(group: list[str]) -> None:
+    notes_dir = Path(tempfile.mkdtemp(prefix="colorlab-notes-"))
+
+    def grade_chunk(slot_group: tuple[int, list[str]]) -> None:
         """One nbgrader process for a group of students (all but the other groups' ids): its
-        start-up is paid once per group, and one student's failure stays with that student."""
+        start-up is paid once per group, and one student's failure stays with that student.
+        Each group's kernels run as that group's own grader user, in its own runtime folder."""
+        slot, group = slot_group
         if not group:
             return
         others = ",".join(sid for sid in students if sid not in group)
         with tempfile.TemporaryDirectory(prefix="colorlab-grade-") as tmp:
-            runtime = Path(tmp) / "runtime"
-            runtime.mkdir()
+            runtime = Path(tempfile.mkdtemp(prefix="job-", dir=sb.runtime_base())) if use_sandbox \
+                else Path(tmp) / "runtime"
+            runtime.mkdir(exist_ok=True)
             env = {**course.env(), "JUPYTER_RUNTIME_DIR": str(runtime),
-                   "COLORLAB_CELL_TIMEOUT": str(per_cell)}
+                   "COLORLAB_CELL_TIMEOUT": str(per_cell), "COLORLAB_NOTES_DIR": str(notes_dir)}
             args = ["autograde", assignment, "--force"]
             if others:
                 args.append(f"--CourseDirectory.student_id_exclude={others}")
             if use_sandbox:
-                _sandbox_kernel(Path(tmp) / "jupyter", runtime)
                 env["JUPYTER_PATH"] = str(Path(tmp) / "jupyter")
-                args.append("--Execute.kernel_name=colorlab-sandbox")
+                env["COLORLAB_SANDBOX_UID"] = str(uids[slot])
+                args += [f"--Execute.kernel_name={sb.write_kernelspec(Path(tmp) / 'jupyter')}",
+                         "--KernelManager.transport=ipc",
+                         f"--KernelManager.connection_file={runtime / 'kernel.json'}"]
             cmd = [sys.executable, "-m", "nbgrader", *args]
             proc = subprocess.Popen(cmd, cwd=course.root, env=env, stdout=subprocess.PIPE,
                                     stderr=subprocess.STDOUT, text=True)
@@ -317,19 +300,31 @@ def autograde(course: Course, assignment: str, jobs: int = 2, sandbox: bool | No
                     failed.setdefault(current, "grading took too long and was stopped")
             if current is not None:
                 _tick(current)
+            if use_sandbox:
+                shutil.rmtree(runtime, ignore_errors=True)
 
     def _tick(sid: str) -> None:
         done.append(sid)
         bar = "#" * int(30 * len(done) / max(1, len(students)))
         progress(f"[{bar:<30}] {len(done)}/{len(students)} {sid}")
 
-    groups = [students[i::max(1, jobs)] for i in range(max(1, jobs))]
+    groups = [(i, students[i::max(1, jobs)]) for i in range(max(1, jobs))]
     with ThreadPoolExecutor(max_workers=len(groups)) as pool:
         list(pool.map(grade_chunk, groups))
     results = []
     for sid in students:
         notes = ([failed[sid]] if sid in failed else []) + _inspect(course, assignment, sid, notebooks)
-        results.append(StudentResult(sid, None, 0.0, notes))
+        for name in notebooks:
+            f = notes_dir / f"{sid}__{assignment}__{name}.json"
+            if f.exists():
+                notes += [f"{name}: {n}" for n in json.loads(f.read_text())]
+            sub = course.root / "submitted" / sid / assignment / f"{name}.ipynb"
+            book = BOOKS.get((assignment, name))
+            if sub.exists() and book is not None:
+                notes += scan_notebook(sub, book.blocked)
+        results.append(StudentResult(sid, None, 0.0, list(dict.fromkeys(notes))))
+    shutil.rmtree(notes_dir, ignore_errors=True)
+    _zero_failed(course, assignment, {sid: why for sid, why in failed.items()})
     scores = _scores(course, assignment)
     full = max((m for _, m in scores.values()), default=0.0)
     for r in results:
@@ -347,6 +342,33 @@ def autograde(course: Course, assignment: str, jobs: int = 2, sandbox: bool | No
              f"({len(students) * len(notebooks) / max(elapsed, 1e-9):.2f} notebooks/s), "
              f"sandbox {'on' if use_sandbox else 'OFF'}")
     return sorted(results, key=lambda r: r.student)
+
+
+def _zero_failed(course: Course, assignment: str, failed: dict[str, str]) -> None:
+    """A submission nbgrader gave up on scores 0 in the gradebook, with the reason as each
+    cell's comment: the gradebook must say what the last grading found, not keep an older
+    run's scores (nbgrader's "Removing failed assignment" leaves them)."""
+    if not failed:
+        return
+    from nbgrader.api import Gradebook, MissingEntry
+
+    with Gradebook(f"sqlite:///{course.root / 'gradebook.db'}") as gb:
+        for sid, why in failed.items():
+            try:
+                sub = gb.find_submission(assignment, sid)
+            except MissingEntry:
+                gb.update_or_create_student(sid)
+                try:
+                    sub = gb.add_submission(assignment, sid)
+                except Exception:
+                    continue
+            for nb in sub.notebooks:
+                for g in nb.grades:
+                    g.auto_score = 0.0
+                    g.manual_score = None
+                for c in nb.comments:
+                    c.auto_comment = f"not graded: {why}"
+            gb.db.commit()
 
 
 def _why(log: str) -> str:

@@ -152,6 +152,18 @@ def as_user(uid: int) -> list[str]:
             "--clear-groups", "--inh-caps=-all", "--bounding-set=-all", "--no-new-privs"]
 
 
+def _pids_of(uid: int) -> list[int]:
+    out = []
+    for p in Path("/proc").iterdir():
+        if p.name.isdigit():
+            try:
+                if p.stat().st_uid == uid:
+                    out.append(int(p.name))
+            except OSError:
+                pass
+    return out
+
+
 def launch(connection_file: str) -> None:
     """Become the kernel: scratch folder, limits, grader user, then exec bwrap + ipykernel."""
     uid = int(os.environ["COLORLAB_SANDBOX_UID"])
@@ -160,6 +172,11 @@ def launch(connection_file: str) -> None:
     info = json.loads(conn.read_text())
     if info.get("transport") != "ipc":
         raise SystemExit("colorlab sandbox: the kernel must use ipc transport (no network inside)")
+    for pid in _pids_of(uid):                # an earlier student's kernel still going down
+        try:
+            os.kill(pid, 9)
+        except OSError:
+            pass
     for p in runtime.iterdir():              # anything an earlier student's kernel left behind
         try:
             if p.lstat().st_uid == uid:
