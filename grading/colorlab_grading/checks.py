@@ -363,7 +363,7 @@ def _ex5_held():
 @lru_cache(maxsize=1)
 def _sim_frames():
     """Frames a Burger sees while the lecture's node drives it to the ball (two runs), every
-    8th one: a decide that agrees with the node on all of them drives the same way."""
+    14 spread over each run: a decide that agrees with the node on them drives the same way."""
     from colorlab.world.sim import Scenario, simulate
     out = []
     for color, dist, bearing, seed in [("red", 1.0, 15.0, 0), ("green", 1.3, -22.0, 5)]:
@@ -374,7 +374,7 @@ def _sim_frames():
             return _reference_decide(frame, color)
         simulate(scenario=Scenario(color, distance_m=dist, bearing_deg=bearing), duration_s=25.0,
                  policy=policy, seed=seed)
-        out += [(f, color) for f in seen[::8][:14]]
+        out += [(f, color) for f in seen[::max(1, len(seen) // 14)][:14]]
     return out
 
 
@@ -399,6 +399,8 @@ def verdict(check: CellCheck, cases: list[Case], answers: list[dict]) -> tuple[b
         where = (f"hidden check {sum(c.hidden for c in cases[:i]) + 1} of {hidden_total}" if case.hidden
                  else f"{case.fn}{'' if not case.label else ' (' + case.label + ')'}")
         if check.inputs_unchanged:
+            if "error" in ans:
+                return False, f"{where}: {case.fn} raised {ans['error']}"
             if ans.get("inputs_changed"):
                 return False, f"{where}: {case.fn} changed its input array (return a new one)"
             continue

@@ -168,6 +168,10 @@ class JudgedExecute(Execute):
         try:
             answers = probe.read_answers(host, len(cases))
             ok, message = checks.verdict(check, cases, answers)
+            odd = sorted({type(v).__name__ for a in answers for v in _flat(a.get("value"))
+                          if isinstance(v, probe.Opaque)})
+            if odd:
+                self.notes.append(f"cell {gid}: the answer was a {', '.join(odd)} object, not plain data")
         except Exception as exc:               # anything odd the kernel wrote is a failure
             ok, message = False, f"no usable answer ({type(exc).__name__}: {str(exc)[:100]})"
         finally:
@@ -213,6 +217,14 @@ class JudgedExecute(Execute):
             return
         name = f"{info.get('student')}__{info.get('assignment')}__{info.get('notebook')}.json"
         Path(folder, name).write_text(json.dumps(self.notes))
+
+
+def _flat(v):
+    if isinstance(v, (tuple, list)):
+        for x in v:
+            yield from _flat(x)
+    else:
+        yield v
 
 
 def _children(pid: int) -> list[str]:
