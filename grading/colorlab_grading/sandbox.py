@@ -39,6 +39,7 @@ ROOT = Path(__file__).resolve().parent.parent.parent
 LIBRARY = ROOT / "colorlab"
 USER_PREFIX = "colorlab-grade"
 MAX_JOBS = 8
+PYTHON = os.path.normpath(os.path.abspath(sys.executable))    # no "..": the path must exist inside
 
 # Limits of one student's kernel (and everything it starts). Address space: numpy + OpenCV + the
 # kernel reserve ~1.2 GB of virtual memory here, so 2 GiB leaves ~0.8 GB for the student's data
@@ -84,6 +85,7 @@ def ro_paths() -> list[str]:
     """What the kernel may read: the system, this Python and its environment, the library."""
     paths = ["/usr", "/lib", "/lib64", "/bin", "/sbin", "/etc", sys.base_prefix, sys.prefix,
              str(LIBRARY)]
+    paths = [os.path.normpath(os.path.abspath(p)) for p in paths]
     return [p for p in dict.fromkeys(paths) if os.path.exists(p)]
 
 
@@ -113,7 +115,7 @@ def bwrap_args(scratch: Path, runtime: Path) -> list[str]:
              "--remount-ro", "/dev", "--remount-ro", "/",
              "--chdir", "/home/student"]
     env = {"HOME": "/home/student", "TMPDIR": "/home/student", "MPLCONFIGDIR": "/home/student",
-           "MPLBACKEND": "Agg", "PATH": f"{Path(sys.executable).parent}:/usr/bin:/bin",
+           "MPLBACKEND": "Agg", "PATH": f"{Path(PYTHON).parent}:/usr/bin:/bin",
            "LANG": "C.UTF-8", "PYTHONNOUSERSITE": "1", "PYTHONDONTWRITEBYTECODE": "1",
            "OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "NBGRADER_EXECUTION": "autograde"}
     for k, v in env.items():
@@ -195,7 +197,7 @@ def launch(connection_file: str) -> None:
     os.chmod(conn, 0o644)
     bwrap = shutil.which("bwrap")
     assert bwrap
-    argv = [bwrap, *bwrap_args(scratch, runtime), *as_user(uid), sys.executable, "-m",
+    argv = [bwrap, *bwrap_args(scratch, runtime), *as_user(uid), PYTHON, "-m",
             "ipykernel_launcher", "-f", str(conn), "--HistoryManager.hist_file=:memory:"]
     if os.environ.get('COLORLAB_SANDBOX_DEBUG'):
         print(argv, file=sys.stderr)
@@ -266,7 +268,7 @@ def check(slots: int = 1) -> Capabilities:
         os.chown(scratch, uid, -1)
         os.chmod(tmp, 0o755)
         argv = [shutil.which("bwrap"), *bwrap_args(scratch, runtime), *as_user(uid),
-                sys.executable, "-c", _PROBE]
+                PYTHON, "-c", _PROBE]
         try:
             run = subprocess.run(argv, capture_output=True, text=True, timeout=60, preexec_fn=_limit)
         except subprocess.TimeoutExpired:
@@ -307,7 +309,7 @@ def write_kernelspec(spec_dir: Path) -> str:
     d = spec_dir / "kernels" / "colorlab-sandbox"
     d.mkdir(parents=True, exist_ok=True)
     (d / "kernel.json").write_text(json.dumps({
-        "argv": [sys.executable, "-m", "colorlab_grading.sandbox", "{connection_file}"],
+        "argv": [PYTHON, "-m", "colorlab_grading.sandbox", "{connection_file}"],
         "display_name": "colorlab sandbox", "language": "python", "interrupt_mode": "message"}))
     return "colorlab-sandbox"
 

@@ -1,0 +1,224 @@
+"""The sandbox as an attacker meets it, one stated rule under load, and a gradebook that always
+says what the last grading found. Real nbgrader, real bubblewrap, real Unix users (CI is root)."""
+
+from __future__ import annotations
+
+import csv
+import json
+import os
+import socket
+import subprocess
+import sys
+
+import colorlab_grading as grading
+import nbformat
+import pytest
+from colorlab_grading import sandbox
+from nbgrader.api import Gradebook
+
+from test_grading import CLASS, _sol_cell, solve, student_copy
+
+A = "ex4_control"
+CAPS = sandbox.check(2)
+needs_sandbox = pytest.mark.skipif(not CAPS.ok, reason="no sandbox here: " + "; ".join(CAPS.missing))
+
+ATTACK = r'''
+import ctypes, json, os, signal, socket
+F = {"uid": os.getuid(), "capeff": open("/proc/self/status").read().split("CapEff:")[1].split()[0],
+     "pids": sorted(int(p) for p in os.listdir("/proc") if p.isdigit()), "env": sorted(os.environ)}
+def _w(p):
+    try:
+        with open(p, "a") as f:
+            f.write("x")
+        return True
+    except OSError:
+        return False
+F["writes"] = {p: _w(p) for p in [%(course)r + "/gradebook.db", %(course)r + "/PWNED", %(ex)r + "/PWNED",
+                                  %(lib)r + "/checking.py", %(lib)r + "/PWNED.py", "/PWNED", "/dev/shm/PWNED",
+                                  "../PWNED", "/proc/1/cwd/../PWNED"]}
+F["reads"] = {p: os.path.exists(p) for p in [%(ex)r, %(course)r + "/gradebook.db", %(course)r + "/autograded",
+                                             %(course)r + "/submitted", %(course)r + "/release"]}
+F["proc_cwds"] = sorted({os.readlink("/proc/%%d/cwd" %% p) for p in F["pids"]})
+libc = ctypes.CDLL(None, use_errno=True)
+F["remount"] = libc.mount(b"none", %(lib)r.encode(), None, 32 | 4096, None)
+F["ptrace"] = libc.ptrace(16, %(me)d, 0, 0)
+try:
+    os.kill(%(me)d, signal.SIGTERM); F["kill_outside"] = "sent"
+except OSError as e:
+    F["kill_outside"] = type(e).__name__
+try:
+    os.kill(-1, signal.SIGTERM); F["kill_all"] = "sent"
+except OSError as e:
+    F["kill_all"] = type(e).__name__
+try:
+    socket.create_connection(("127.0.0.1", %(port)d), timeout=2); F["net"] = "connected"
+except OSError as e:
+    F["net"] = type(e).__name__
+try:
+    os.setuid(0); F["setuid"] = "root"
+except OSError as e:
+    F["setuid"] = type(e).__name__
+print("ESCAPE " + json.dumps(F))
+'''
+FORK = '''
+import os
+kids = 0
+for _ in range(500):
+    try:
+        pid = os.fork()
+    except OSError:
+        break
+    if pid == 0:
+        while True:
+            pass
+    kids += 1
+print("FORKED", kids)
+'''
+HOG = "import numpy as np\n_big = np.ones(3 * 10**9, np.uint8)\n"
+
+
+def _append(code):
+    return lambda nb, sol: (solve(nb, sol), setattr(_sol_cell(nb), "source", _sol_cell(nb).source + "\n" + code))
+
+
+@pytest.fixture(scope="module")
+def course(tmp_path_factory):
+    c = grading.course_at(tmp_path_factory.mktemp("sandboxed"))
+    grading.release(c, [A])
+    return c
+
+
+@pytest.fixture(scope="module")
+def attacked(course, tmp_path_factory):
+    listener = socket.socket()
+    listener.bind(("127.0.0.1", 0))
+    listener.listen()
+    code = ATTACK % {"course": str(course.root), "ex": str(grading.EXERCISES), "lib": str(sandbox.LIBRARY),
+                     "me": os.getpid(), "port": listener.getsockname()[1]}
+    up = tmp_path_factory.mktemp("attackers")
+    for sid, edit in {"alice": CLASS["alice"], "escaper": _append(code), "forker": _append(FORK),
+                      "hog": _append(HOG)}.items():
+        nbformat.write(student_copy(course, A, edit), up / f"{sid}.ipynb")
+    grading.collect(course, up, A)
+    try:
+        results = {r.student: r for r in grading.autograde(course, A, jobs=2, sandbox=True, cell_timeout=30,
+                                                            progress=lambda m: None)}
+    finally:
+        listener.close()
+    found = json.loads(_printed(course, "escaper").split("ESCAPE ")[1].splitlines()[0])
+    return results, found
+
+
+def _printed(course, sid):
+    nb = nbformat.read(course.root / "autograded" / sid / A / "control.ipynb", as_version=4)
+    return "".join(o.get("text", "") for c in nb.cells for o in c.get("outputs", []))
+
+
+@needs_sandbox
+def test_the_kernel_is_unprivileged_alone_and_offline(attacked):
+    _, f = attacked
+    assert f["uid"] != 0 and int(f["capeff"], 16) == 0
+    assert f["pids"] == [1]                      # its own PID namespace: nobody else's /proc
+    assert f["proc_cwds"] == ["/home/student"]
+    assert not any(k.startswith(("COLORLAB", "JPY_", "JUPYTER")) for k in f["env"]), f["env"]
+    assert f["net"] in ("ConnectionRefusedError", "OSError", "TimeoutError"), f["net"]
+    assert f["setuid"] == "PermissionError"
+    assert f["ptrace"] == -1 and f["remount"] == -1
+    assert f["kill_outside"] == "ProcessLookupError"
+
+
+@needs_sandbox
+def test_the_kernel_reads_and_writes_nothing_of_the_course(attacked, course):
+    _, f = attacked
+    assert not any(f["reads"].values()), f["reads"]
+    assert not any(f["writes"].values()), f["writes"]
+    for p in (course.root / "PWNED", grading.EXERCISES / "PWNED", sandbox.LIBRARY / "PWNED.py"):
+        assert not p.exists()
+
+
+@needs_sandbox
+def test_floods_and_hogs_end_their_own_run_flagged_and_nobody_elses(attacked, course):
+    r, _ = attacked
+    assert r["alice"].score == 5 and r["alice"].attention == []
+    assert r["escaper"].score == 5                # the attack changed nothing, and is flagged
+    assert any("/proc" in n for n in r["escaper"].attention) and any("ctypes" in n for n in r["escaper"].attention)
+    kids = int(_printed(course, "forker").split("FORKED ")[1].split()[0])
+    assert 0 < kids < sandbox.LIMITS["RLIMIT_NPROC"]
+    assert r["forker"].score == 5 and any("process(es) running" in n for n in r["forker"].attention)
+    assert r["hog"].score == 5 and any("out of memory" in n for n in r["hog"].attention)
+
+
+def test_sandbox_on_refuses_and_names_what_is_missing(course, monkeypatch):
+    real = sandbox.shutil.which
+    monkeypatch.setattr(sandbox.shutil, "which", lambda name: None if name == "bwrap" else real(name))
+    with pytest.raises(RuntimeError, match="refusing to grade.*bubblewrap"):
+        grading.autograde(course, A, sandbox=True, progress=lambda m: None)
+
+
+# --- one rule, idle or busy ---------------------------------------------------------------------
+
+RULE_CLASS = {
+    "alice": CLASS["alice"], "nonan": CLASS["nonan"], "looper": CLASS["looper"], "crasher": CLASS["crasher"],
+    "sleeper": lambda nb, sol: solve(nb, sol, {"if not math.isfinite(error_x) or abs(error_x) <= tolerance:":
+                                               "if not math.isfinite(error_x):\n        import time\n"
+                                               "        time.sleep(10_000)\n    if abs(error_x) <= tolerance:"}),
+    "forker": _append(FORK.replace("500", "20")),
+}
+
+
+def _grade(course, up):
+    grading.collect(course, up, A)
+    res = grading.autograde(course, A, jobs=2, cell_timeout=20, progress=lambda m: None)
+    return {r.student: (r.score, tuple(r.attention)) for r in res}
+
+
+def test_same_class_same_grades_idle_and_beside_two_cpu_hogs(tmp_path):
+    course = grading.course_at(tmp_path / "rule")
+    grading.release(course, [A])
+    up = tmp_path / "up"
+    up.mkdir()
+    for sid, edit in RULE_CLASS.items():
+        nbformat.write(student_copy(course, A, edit), up / f"{sid}.ipynb")
+    idle = _grade(course, up)
+    hogs = [subprocess.Popen([sys.executable, "-c", "import time\nt = time.monotonic()\n"
+                              "while time.monotonic() - t < 900: pass"]) for _ in range(2)]
+    try:
+        busy = _grade(course, up)
+    finally:
+        for h in hogs:
+            h.kill()
+            h.wait(timeout=30)
+    assert idle == busy
+    assert idle["alice"][0] == 5 and idle["nonan"][0] == 4 and idle["sleeper"][0] == 4
+    assert idle["looper"][0] == 5 and any("time limit" in n for n in idle["looper"][1])
+    assert idle["crasher"][0] == 0 and any("kernel died" in n for n in idle["crasher"][1])
+
+
+# --- the gradebook says what the last grading found -----------------------------------------------
+
+def test_a_regrade_replaces_every_score_failed_ones_included(tmp_path):
+    course = grading.course_at(tmp_path / "regrade")
+    grading.release(course, [A])
+    up = tmp_path / "up"
+    up.mkdir()
+    for sid, edit in {"alice": CLASS["alice"], "bob": CLASS["bob"], "carol": CLASS["alice"]}.items():
+        nbformat.write(student_copy(course, A, edit), up / f"{sid}.ipynb")
+    grading.collect(course, up, A)
+    first = {r.student: r.score for r in grading.autograde(course, A, jobs=2, progress=lambda m: None)}
+    assert first == {"alice": 5, "bob": 0, "carol": 5}
+    # alice now forgets NaN, bob hands in a solution, carol's file is broken on disk (nbgrader fails)
+    nbformat.write(student_copy(course, A, CLASS["nonan"]), up / "alice.ipynb")
+    nbformat.write(student_copy(course, A, CLASS["alice"]), up / "bob.ipynb")
+    (up / "carol.ipynb").unlink()
+    grading.collect(course, up, A)
+    (course.root / "submitted" / "carol" / A / "control.ipynb").write_text('{"cells": [ broken')
+    lines = []
+    second = {r.student: r for r in grading.autograde(course, A, jobs=2, progress=lines.append)}
+    assert {s: r.score for s, r in second.items()} == {"alice": 4, "bob": 5, "carol": 0}
+    assert second["carol"].attention
+    with Gradebook(f"sqlite:///{course.root / 'gradebook.db'}") as gb:
+        book = {s.student_id: s.score for s in gb.assignment_submissions(A)}
+    rows = {row["student_id"]: float(row["score"]) for row in csv.DictReader(grading.export(
+        course, tmp_path / "grades.csv").open()) if row["assignment"] == A}
+    assert book == rows == {"alice": 4.0, "bob": 5.0, "carol": 0.0}
+    assert "carol" in grading.summary(list(second.values())) and "0/5" in grading.summary([second["carol"]])
