@@ -168,7 +168,7 @@ RULE_CLASS = {
 
 def _grade(course, up):
     grading.collect(course, up, A)
-    res = grading.autograde(course, A, jobs=2, cell_timeout=20, progress=lambda m: None)
+    res = grading.autograde(course, A, jobs=2, cell_timeout=10, progress=lambda m: None)
     return {r.student: (r.score, tuple(r.attention)) for r in res}
 
 

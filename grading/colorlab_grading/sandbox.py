@@ -2,7 +2,7 @@
 namespace and /proc, no network, a clean environment, a read-only view of the system and only
 its own scratch folder writable, under limits on memory, CPU time, processes and file size.
 
-`python -m colorlab_grading.sandbox CONNECTION_FILE` is the kernelspec's argv: jupyter_client
+`python .../colorlab_grading/sandbox.py CONNECTION_FILE` is the kernelspec's argv: jupyter_client
 starts it (as the grader, root), it prepares the scratch folder, lowers the limits, becomes the
 grader user and execs bwrap, so the process jupyter_client watches is bwrap itself.
 
@@ -243,9 +243,22 @@ print("cpu", resource.getrlimit(resource.RLIMIT_CPU)[0])
 """
 
 
+_CHECKED: dict[int, Capabilities] = {}
+
+
 def check(slots: int = 1) -> Capabilities:
     """Start a throw-away sandbox with every option and measure what holds inside it; each
-    property that does not hold is named in `missing` (then `--sandbox on` refuses to grade)."""
+    property that does not hold is named in `missing` (then `--sandbox on` refuses to grade).
+    A passing result is remembered for this process (the tools it needs are looked up again)."""
+    if slots in _CHECKED and shutil.which("bwrap") and shutil.which("setpriv"):
+        return _CHECKED[slots]
+    result = _check(slots)
+    if result.ok:
+        _CHECKED[slots] = result
+    return result
+
+
+def _check(slots: int) -> Capabilities:
     missing: list[str] = []
     measured: dict[str, str] = {}
     if not shutil.which("bwrap"):
@@ -309,7 +322,8 @@ def write_kernelspec(spec_dir: Path) -> str:
     d = spec_dir / "kernels" / "colorlab-sandbox"
     d.mkdir(parents=True, exist_ok=True)
     (d / "kernel.json").write_text(json.dumps({
-        "argv": [PYTHON, "-m", "colorlab_grading.sandbox", "{connection_file}"],
+        # this file run as a script: importing the package would load nbformat (seconds) first
+        "argv": [PYTHON, str(Path(__file__).resolve()), "{connection_file}"],
         "display_name": "colorlab sandbox", "language": "python", "interrupt_mode": "message"}))
     return "colorlab-sandbox"
 
