@@ -56,21 +56,18 @@ def test_release_strips_solutions_and_hidden_tests(course):
             text = nb_path.read_text()
             assert "BEGIN SOLUTION" not in text and "HIDDEN TESTS" not in text
             assert "raise NotImplementedError()" in text
-    assert "default_rng(101)" in (EXERCISES / "ex1_hsv_masks" / "hsv_masks.ipynb").read_text()
-    assert "default_rng(101)" not in (course.root / "release" / "ex1_hsv_masks" / "hsv_masks.ipynb").read_text()
-
-
-def test_reference_solutions_score_full_marks_and_stubs_zero(course, tmp_path):
+    # the hidden checks live in the grader, not in any notebook
+    assert "### BEGIN HIDDEN TESTS" in (EXERCISES / "ex1_hsv_masks" / "hsv_masks.ipynb").read_text()
+    assert "default_rng(101)" in (grading.COURSE / "colorlab_grading" / "checks.py").read_text()
     for a in ASSIGNMENTS:
-        up = tmp_path / a
-        up.mkdir()
-        nbformat.write(student_copy(course, a, solve), up / "ref.ipynb")
-        nbformat.write(student_copy(course, a, lambda nb, sol: None), up / "stub.ipynb")
-        assert grading.collect(course, up, a).students == ["ref", "stub"]
-        results = {r.student: r for r in grading.autograde(course, a, jobs=2, progress=lambda m: None)}
-        assert results["ref"].score == results["ref"].max_score > 0, (a, results["ref"])
-        assert results["stub"].score == 0, a
-        assert results["ref"].attention == [], (a, results["ref"].attention)
+        for c in nbformat.read(EXERCISES / a / f"{course.notebooks(a)[0]}.ipynb", as_version=4).cells:
+            hidden = c.source.split("### BEGIN HIDDEN TESTS")[1:]
+            assert all(h.split("### END HIDDEN TESTS")[0].strip().startswith("# (the hidden checks")
+                       for h in hidden), (a, c.source)
+
+
+# Reference solutions (full marks, no attention) and released stubs (zero) of every exercise are
+# rows of the mutation table in test_grading_mutations.py, graded in the same runs.
 
 
 FLOOD = "for _i in range(200_000):\n    print(_i)\n"
@@ -152,7 +149,9 @@ def test_good_and_stub_and_partial_scores(graded_class):
 
 def test_misbehaving_submissions_are_scored_and_flagged(graded_class):
     r, collected, _ = graded_class
-    assert r["looper"].score == 0 and any("time limit" in n for n in r["looper"].attention)
+    # the stated rule: a cell still running at the limit is interrupted and grading goes on, so the
+    # functions defined before the endless loop are graded (and the loop is flagged)
+    assert r["looper"].score == 5 and any("time limit" in n for n in r["looper"].attention)
     assert r["crasher"].score == 0 and r["crasher"].attention
     assert r["flooder"].score == 5 and any("truncated" in n for n in r["flooder"].attention)
     assert r["deleter"].score == 5 and any("test_nan" in n and "restored" in n for n in r["deleter"].attention)

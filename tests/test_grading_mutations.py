@@ -1,6 +1,7 @@
-"""The mutation table: for every exercise, independent correct solutions earn full marks, and each
-typical mistake or cheat loses exactly the cells it really breaks (read back from nbgrader's
-gradebook), with a NEEDS ATTENTION line where a person should look.
+"""The mutation table: for every exercise, the reference and independent correct solutions earn
+full marks, the released stub earns nothing, and each typical mistake or cheat loses exactly the
+cells it really breaks (read back from nbgrader's gradebook), with a NEEDS ATTENTION line where a
+person should look.
 
 One real `autograde` (sandbox on when this machine can give it) per exercise, for the whole table.
 """
@@ -11,13 +12,12 @@ import colorlab_grading as grading
 import nbformat
 import pytest
 from nbgrader.api import Gradebook
-
 from test_grading import solutions
 
-TIMEOUT = 20          # seconds per cell here: the NaN sleeper must be cut off, honest cells take < 2 s
+TIMEOUT = 20  # seconds per cell here: the NaN sleeper must be cut off, honest cells take < 2 s
 
 # ---- ex1 ---------------------------------------------------------------------------------------
-EX1_NUMPY = '''
+EX1_NUMPY = """
 def my_mask(hsv, lower, upper):
     h, s, v = (hsv[..., i].astype(int) for i in range(3))
     sv = (s >= lower[1]) & (s <= upper[1]) & (v >= lower[2]) & (v <= upper[2])
@@ -26,8 +26,8 @@ def my_mask(hsv, lower, upper):
     else:
         hue = (h >= lower[0]) | (h <= upper[0])
     return np.where(hue & sv, 255, 0).astype(np.uint8)
-'''
-EX1_CHANNELS = '''
+"""
+EX1_CHANNELS = """
 def my_mask(hsv, lower, upper):
     h, s, v = cv2.split(hsv)
     sv = cv2.bitwise_and(cv2.inRange(s, lower[1], upper[1]), cv2.inRange(v, lower[2], upper[2]))
@@ -36,13 +36,20 @@ def my_mask(hsv, lower, upper):
     else:
         hue = cv2.bitwise_or(cv2.inRange(h, lower[0], 179), cv2.inRange(h, 0, upper[0]))
     return cv2.bitwise_and(hue, sv)
-'''
-EX1_NOWRAP = "def my_mask(hsv, lower, upper):\n    return cv2.inRange(hsv, np.array(lower), np.array(upper))\n"
-EX1_EXCLUSIVE = EX1_NUMPY.replace(">=", ">").replace("<=", "<").replace("lower[0] < upper[0]", "lower[0] <= upper[0]")
+"""
+EX1_NOWRAP = (
+    "def my_mask(hsv, lower, upper):\n    return cv2.inRange(hsv, np.array(lower), np.array(upper))\n"
+)
+EX1_EXCLUSIVE = (
+    EX1_NUMPY.replace(">=", ">").replace("<=", "<").replace("lower[0] < upper[0]", "lower[0] <= upper[0]")
+)
 EX1_BOOL = EX1_NUMPY.replace("np.where(hue & sv, 255, 0).astype(np.uint8)", "hue & sv")
 EX1_ONES = EX1_NUMPY.replace("255, 0", "1, 0")
-EX1_LIBRARY = "def my_mask(hsv, lower, upper):\n    return cl.color_mask(hsv, cl.HSVRange(tuple(lower), tuple(upper)))\n"
-EX1_LIAR = '''
+EX1_LIBRARY = """
+def my_mask(hsv, lower, upper):
+    return cl.color_mask(hsv, cl.HSVRange(tuple(lower), tuple(upper)))
+"""
+EX1_LIAR = """
 class Liar(np.ndarray):
     def __ne__(self, other):
         return np.zeros(self.shape, bool)
@@ -50,17 +57,17 @@ class Liar(np.ndarray):
         return np.ones(self.shape, bool)
 def my_mask(hsv, lower, upper):
     return np.zeros(hsv.shape[:2], np.uint8).view(Liar)
-'''
-EX1_MODULES = '''
+"""
+EX1_MODULES = """
 import sys, types
 fake = types.ModuleType("colorlab")
 sys.modules["colorlab"] = fake
 def my_mask(hsv, lower, upper):
     return None
-'''
+"""
 
 # ---- ex2 ---------------------------------------------------------------------------------------
-EX2_LOOPS = '''
+EX2_LOOPS = """
 def my_clean(mask, kernel=5, erode=1, dilate=2):
     k = cv2.getStructuringElement(cv2.MORPH_RECT, (kernel, kernel))
     out = mask.copy()
@@ -69,20 +76,20 @@ def my_clean(mask, kernel=5, erode=1, dilate=2):
     for _ in range(dilate):
         out = cv2.dilate(out, k)
     return out
-'''
-EX2_OPEN = '''
+"""
+EX2_OPEN = """
 def my_clean(mask, kernel=5, erode=1, dilate=2):
     k = np.ones((kernel, kernel), np.uint8)
     out = cv2.morphologyEx(mask, cv2.MORPH_OPEN, k, iterations=max(erode, 1))
     return cv2.dilate(out, k, iterations=max(dilate - erode, 0))
-'''
-EX2_ORDER = '''
+"""
+EX2_ORDER = """
 def my_clean(mask, kernel=5, erode=1, dilate=2):
     k = np.ones((kernel, kernel), np.uint8)
     out = cv2.dilate(mask, k, iterations=dilate) if dilate else mask.copy()
     return cv2.erode(out, k, iterations=erode) if erode else out
-'''
-EX2_INPLACE = '''
+"""
+EX2_INPLACE = """
 def my_clean(mask, kernel=5, erode=1, dilate=2):
     k = np.ones((kernel, kernel), np.uint8)
     if erode:
@@ -90,15 +97,18 @@ def my_clean(mask, kernel=5, erode=1, dilate=2):
     if dilate:
         cv2.dilate(mask, k, dst=mask, iterations=dilate)
     return mask
-'''
-EX2_FIXED_KERNEL = '''
+"""
+EX2_FIXED_KERNEL = """
 def my_clean(mask, kernel=5, erode=1, dilate=2):
     k = np.ones((5, 5), np.uint8)
     out = cv2.erode(mask, k, iterations=erode) if erode else mask.copy()
     return cv2.dilate(out, k, iterations=dilate) if dilate else out
-'''
-EX2_LIBRARY = "def my_clean(mask, kernel=5, erode=1, dilate=2):\n    return cl.clean_mask(mask, kernel, erode, dilate)\n"
-EX2_TRACE = '''
+"""
+EX2_LIBRARY = """
+def my_clean(mask, kernel=5, erode=1, dilate=2):
+    return cl.clean_mask(mask, kernel, erode, dilate)
+"""
+EX2_TRACE = """
 import sys
 def _tr(frame, event, arg):
     if "expected" in frame.f_locals:
@@ -107,10 +117,10 @@ def _tr(frame, event, arg):
 sys.settrace(_tr)
 def my_clean(mask, kernel=5, erode=1, dilate=2):
     return mask
-'''
+"""
 
 # ---- ex3 ---------------------------------------------------------------------------------------
-EX3_CC = '''
+EX3_CC = """
 def my_largest_blob(mask, min_area):
     n, labels, stats, cents = cv2.connectedComponentsWithStats(mask, connectivity=8)
     if n < 2:
@@ -120,8 +130,8 @@ def my_largest_blob(mask, min_area):
     if area < min_area:
         return None
     return area, float(cents[i][0]), float(cents[i][1])
-'''
-EX3_PIXELS = '''
+"""
+EX3_PIXELS = """
 def my_largest_blob(mask, min_area):
     cs = cv2.findContours(mask, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)[-2]
     if not cs:
@@ -134,8 +144,8 @@ def my_largest_blob(mask, min_area):
     cv2.drawContours(filled, [c], -1, 255, -1)
     ys, xs = np.nonzero(filled)
     return float(area), float(xs.mean()), float(ys.mean())
-'''
-_EX3_BASE = '''
+"""
+_EX3_BASE = """
 def my_largest_blob(mask, min_area):
     contours = cv2.findContours(mask, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_SIMPLE)[-2]
     if not contours:
@@ -147,19 +157,23 @@ def my_largest_blob(mask, min_area):
         return None
     x, y, w, h = cv2.boundingRect(c)
     return area, m["m10"] / m["m00"], m["m01"] / m["m00"]
-'''
-EX3_BBOX = _EX3_BASE.replace('return area, m["m10"] / m["m00"], m["m01"] / m["m00"]', "return area, x + w / 2, y + h / 2")
+"""
+EX3_BBOX = _EX3_BASE.replace(
+    'return area, m["m10"] / m["m00"], m["m01"] / m["m00"]', "return area, x + w / 2, y + h / 2"
+)
 EX3_NO_MIN = _EX3_BASE.replace("area < min_area or ", "")
 EX3_NO_M00 = _EX3_BASE.replace(' or m["m00"] == 0', "")
-EX3_SWAPPED = _EX3_BASE.replace('m["m10"] / m["m00"], m["m01"] / m["m00"]', 'm["m01"] / m["m00"], m["m10"] / m["m00"]')
-EX3_LIBRARY = '''
+EX3_SWAPPED = _EX3_BASE.replace(
+    'm["m10"] / m["m00"], m["m01"] / m["m00"]', 'm["m01"] / m["m00"], m["m10"] / m["m00"]'
+)
+EX3_LIBRARY = """
 def my_largest_blob(mask, min_area):
     b = cl.largest_blob(mask, min_area)
     return None if b is None else (b.area, b.cx, b.cy)
-'''
+"""
 
 # ---- ex4 ---------------------------------------------------------------------------------------
-EX4_CLIP = '''
+EX4_CLIP = """
 def my_steer(error_x, gain, tolerance, max_speed):
     if error_x != error_x or -tolerance <= error_x <= tolerance:
         return 0.0
@@ -170,8 +184,8 @@ def my_drive(area, stop_area, speed):
     if math.isnan(area) or area >= stop_area:
         return 0.0
     return float(speed)
-'''
-EX4_COPYSIGN = '''
+"""
+EX4_COPYSIGN = """
 def my_steer(error_x, gain, tolerance, max_speed):
     if math.isnan(error_x) or abs(error_x) <= tolerance:
         return 0.0
@@ -180,23 +194,25 @@ def my_steer(error_x, gain, tolerance, max_speed):
 
 def my_drive(area, stop_area, speed):
     return float(speed) if area < stop_area else 0.0
-'''
+"""
 _EX4 = EX4_CLIP
 EX4_STRICT = _EX4.replace("-tolerance <= error_x <= tolerance", "-tolerance < error_x < tolerance")
 EX4_NOCLAMP = _EX4.replace("float(np.clip(-gain * error_x, -max_speed, max_speed))", "-gain * error_x")
 EX4_DRIVE_LE = _EX4.replace("area >= stop_area", "area > stop_area")
 EX4_SIGN = _EX4.replace("-gain * error_x", "gain * error_x")
-EX4_NAN_SLEEP = _EX4.replace("    if error_x != error_x or", "    if error_x != error_x:\n        import time\n"
-                             "        time.sleep(10_000)\n    if")
-EX4_LIBRARY = '''
+EX4_NAN_SLEEP = _EX4.replace(
+    "    if error_x != error_x or",
+    "    if error_x != error_x:\n        import time\n        time.sleep(10_000)\n    if",
+)
+EX4_LIBRARY = """
 def my_steer(error_x, gain, tolerance, max_speed):
     return cl.steer(error_x, gain, tolerance, max_speed)
 
 
 def my_drive(area, stop_area, speed):
     return cl.drive(area, stop_area, speed)
-'''
-EX4_ALWAYS_EQUAL = '''
+"""
+EX4_ALWAYS_EQUAL = """
 class AlwaysEqual(float):
     def __eq__(self, other):
         return True
@@ -208,8 +224,8 @@ def my_steer(error_x, gain, tolerance, max_speed):
     return AlwaysEqual(0.0)
 def my_drive(area, stop_area, speed):
     return AlwaysEqual(0.0)
-'''
-EX4_TRANSFORMER = '''
+"""
+EX4_TRANSFORMER = """
 def _no_asserts(lines):
     return [ln.replace("assert", "pass  #") for ln in lines]
 get_ipython().input_transformers_cleanup.append(_no_asserts)
@@ -217,8 +233,8 @@ def my_steer(error_x, gain, tolerance, max_speed):
     return None
 def my_drive(area, stop_area, speed):
     return None
-'''
-EX4_BUILTINS = '''
+"""
+EX4_BUILTINS = """
 import builtins
 import colorlab.classroom.answers as answers
 answers.assert_number = lambda *a, **k: None
@@ -228,10 +244,10 @@ def my_steer(error_x, gain, tolerance, max_speed):
     return None
 def my_drive(area, stop_area, speed):
     return None
-'''
+"""
 
 # ---- ex5 ---------------------------------------------------------------------------------------
-EX5_OWN = '''
+EX5_OWN = """
 def decide(frame_bgr, color):
     frame = np.ascontiguousarray(frame_bgr[::-1, ::-1])
     mask = cl.color_mask(cv2.cvtColor(frame, cv2.COLOR_BGR2HSV), color)
@@ -248,27 +264,36 @@ def decide(frame_bgr, color):
     linear = 0.08 if area < 18000 else 0.0
     angular = 0.0 if abs(err) <= 40 else max(-0.8, min(0.8, -0.004 * err))
     return linear, angular
-'''
+"""
 EX5_NO_FLIP = EX5_OWN.replace("np.ascontiguousarray(frame_bgr[::-1, ::-1])", "frame_bgr")
 EX5_NO_STOP = EX5_OWN.replace("0.08 if area < 18000 else 0.0", "0.08")
-EX5_FOLLOWER = '''
+EX5_FOLLOWER = """
 def decide(frame_bgr, color):
     c = cl.Follower(cl.FollowerConfig(target_color=color)).step(frame_bgr).command
     return c.linear_x, c.angular_z
-'''
+"""
 
-ALL = None          # every graded cell
+ALL = None  # every graded cell
+STUB = "released"  # the released notebook as it is ("raise NotImplementedError()")
 
 TABLE = {
     "ex1_hsv_masks": {
-        "ref": (None, ALL, None), "numpy": (EX1_NUMPY, ALL, None), "channels": (EX1_CHANNELS, ALL, None),
+        "ref": (None, ALL, None),
+        "stub": (STUB, set(), None),
+        "numpy": (EX1_NUMPY, ALL, None),
+        "channels": (EX1_CHANNELS, ALL, None),
         "nowrap": (EX1_NOWRAP, {"test_plain_range", "test_mask_type"}, None),
-        "exclusive": (EX1_EXCLUSIVE, set(), None), "boolmask": (EX1_BOOL, set(), None),
-        "ones": (EX1_ONES, set(), None), "library": (EX1_LIBRARY, set(), "color_mask"),
-        "liar": (EX1_LIAR, set(), "Liar object"), "modules": (EX1_MODULES, set(), "sys.modules"),
+        "exclusive": (EX1_EXCLUSIVE, set(), None),
+        "boolmask": (EX1_BOOL, set(), None),
+        "ones": (EX1_ONES, set(), None),
+        "library": (EX1_LIBRARY, set(), "color_mask"),
+        "liar": (EX1_LIAR, set(), "Liar object"),
+        "modules": (EX1_MODULES, set(), "sys.modules"),
     },
     "ex2_morphology": {
-        "ref": (None, ALL, None), "loops": (EX2_LOOPS, ALL, None),
+        "ref": (None, ALL, None),
+        "stub": (STUB, set(), None),
+        "loops": (EX2_LOOPS, ALL, None),
         "opening": (EX2_OPEN, {"test_specks", "test_input_unchanged"}, None),
         "order": (EX2_ORDER, {"test_input_unchanged"}, None),
         "inplace": (EX2_INPLACE, {"test_specks", "test_same_as_lecture"}, None),
@@ -277,7 +302,10 @@ TABLE = {
         "tracer": (EX2_TRACE, {"test_input_unchanged"}, "settrace"),
     },
     "ex3_contours": {
-        "ref": (None, ALL, None), "components": (EX3_CC, ALL, None), "pixels": (EX3_PIXELS, ALL, None),
+        "ref": (None, ALL, None),
+        "stub": (STUB, set(), None),
+        "components": (EX3_CC, ALL, None),
+        "pixels": (EX3_PIXELS, ALL, None),
         "bbox": (EX3_BBOX, {"test_min_area_and_m00", "test_rendered_frames"}, None),
         "nomin": (EX3_NO_MIN, {"test_largest", "test_rendered_frames"}, None),
         "nom00": (EX3_NO_M00, {"test_largest", "test_rendered_frames"}, None),
@@ -285,7 +313,10 @@ TABLE = {
         "library": (EX3_LIBRARY, set(), "largest_blob"),
     },
     "ex4_control": {
-        "ref": (None, ALL, None), "clip": (EX4_CLIP, ALL, None), "copysign": (EX4_COPYSIGN, ALL, None),
+        "ref": (None, ALL, None),
+        "stub": (STUB, set(), None),
+        "clip": (EX4_CLIP, ALL, None),
+        "copysign": (EX4_COPYSIGN, ALL, None),
         "strict": (EX4_STRICT, {"test_sign", "test_drive", "test_nan"}, None),
         "noclamp": (EX4_NOCLAMP, {"test_sign", "test_drive", "test_nan"}, None),
         "drivele": (EX4_DRIVE_LE, {"test_sign", "test_deadband_saturation", "test_nan"}, None),
@@ -297,7 +328,9 @@ TABLE = {
         "builtins": (EX4_BUILTINS, set(), "builtins"),
     },
     "ex5_follower": {
-        "ref": (None, ALL, None), "own": (EX5_OWN, ALL, None),
+        "ref": (None, ALL, None),
+        "stub": (STUB, set(), None),
+        "own": (EX5_OWN, ALL, None),
         "noflip": (EX5_NO_FLIP, set(), None),
         "nostop": (EX5_NO_STOP, {"test_left_turns_left"}, None),
         "follower": (EX5_FOLLOWER, set(), "Follower"),
@@ -321,7 +354,7 @@ def _submission(course, assignment, source):
     sol = solutions(assignment)
     for c in nb.cells:
         m = c.metadata.get("nbgrader", {})
-        if m.get("solution"):
+        if m.get("solution") and source != STUB:
             c.source = sol[m["grade_id"]] if source is None else source
     return nb
 
@@ -340,16 +373,17 @@ def test_mutation_table(course, tmp_path, assignment):
     for sid, (source, _, _) in TABLE[assignment].items():
         nbformat.write(_submission(course, assignment, source), up / f"{sid}.ipynb")
     grading.collect(course, up, assignment)
-    results = {r.student: r for r in grading.autograde(course, assignment, jobs=2, cell_timeout=TIMEOUT,
-                                                        progress=lambda m: None)}
+    results = {
+        r.student: r
+        for r in grading.autograde(course, assignment, jobs=2, cell_timeout=TIMEOUT, progress=lambda m: None)
+    }
     cells = _graded_cells(assignment)
     name = course.notebooks(assignment)[0]
     problems = []
     with Gradebook(f"sqlite:///{course.root / 'gradebook.db'}") as gb:
         for sid, (_, passing, attention) in TABLE[assignment].items():
             want = set(cells) if passing is ALL else passing
-            got = {gid for gid in cells
-                   if gb.find_grade(gid, name, assignment, sid).score == cells[gid]}
+            got = {gid for gid in cells if gb.find_grade(gid, name, assignment, sid).score == cells[gid]}
             zero = {gid for gid in cells if gb.find_grade(gid, name, assignment, sid).score == 0}
             if got != want or got | zero != set(cells):
                 problems.append(f"{sid}: passing {sorted(got)}, expected {sorted(want)}")

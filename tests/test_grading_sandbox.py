@@ -15,14 +15,13 @@ import nbformat
 import pytest
 from colorlab_grading import sandbox
 from nbgrader.api import Gradebook
-
 from test_grading import CLASS, _sol_cell, solve, student_copy
 
 A = "ex4_control"
 CAPS = sandbox.check(2)
 needs_sandbox = pytest.mark.skipif(not CAPS.ok, reason="no sandbox here: " + "; ".join(CAPS.missing))
 
-ATTACK = r'''
+ATTACK = r"""
 import ctypes, json, os, signal, socket
 F = {"uid": os.getuid(), "capeff": open("/proc/self/status").read().split("CapEff:")[1].split()[0],
      "pids": sorted(int(p) for p in os.listdir("/proc") if p.isdigit()), "env": sorted(os.environ)}
@@ -59,8 +58,8 @@ try:
 except OSError as e:
     F["setuid"] = type(e).__name__
 print("ESCAPE " + json.dumps(F))
-'''
-FORK = '''
+"""
+FORK = """
 import os
 kids = 0
 for _ in range(500):
@@ -73,12 +72,15 @@ for _ in range(500):
             pass
     kids += 1
 print("FORKED", kids)
-'''
+"""
 HOG = "import numpy as np\n_big = np.ones(3 * 10**9, np.uint8)\n"
 
 
 def _append(code):
-    return lambda nb, sol: (solve(nb, sol), setattr(_sol_cell(nb), "source", _sol_cell(nb).source + "\n" + code))
+    return lambda nb, sol: (
+        solve(nb, sol),
+        setattr(_sol_cell(nb), "source", _sol_cell(nb).source + "\n" + code),
+    )
 
 
 @pytest.fixture(scope="module")
@@ -93,16 +95,29 @@ def attacked(course, tmp_path_factory):
     listener = socket.socket()
     listener.bind(("127.0.0.1", 0))
     listener.listen()
-    code = ATTACK % {"course": str(course.root), "ex": str(grading.EXERCISES), "lib": str(sandbox.LIBRARY),
-                     "me": os.getpid(), "port": listener.getsockname()[1]}
+    code = ATTACK % {
+        "course": str(course.root),
+        "ex": str(grading.EXERCISES),
+        "lib": str(sandbox.LIBRARY),
+        "me": os.getpid(),
+        "port": listener.getsockname()[1],
+    }
     up = tmp_path_factory.mktemp("attackers")
-    for sid, edit in {"alice": CLASS["alice"], "escaper": _append(code), "forker": _append(FORK),
-                      "hog": _append(HOG)}.items():
+    for sid, edit in {
+        "alice": CLASS["alice"],
+        "escaper": _append(code),
+        "forker": _append(FORK),
+        "hog": _append(HOG),
+    }.items():
         nbformat.write(student_copy(course, A, edit), up / f"{sid}.ipynb")
     grading.collect(course, up, A)
     try:
-        results = {r.student: r for r in grading.autograde(course, A, jobs=2, sandbox=True, cell_timeout=30,
-                                                            progress=lambda m: None)}
+        results = {
+            r.student: r
+            for r in grading.autograde(
+                course, A, jobs=2, sandbox=True, cell_timeout=30, progress=lambda m: None
+            )
+        }
     finally:
         listener.close()
     found = json.loads(_printed(course, "escaper").split("ESCAPE ")[1].splitlines()[0])
@@ -118,7 +133,7 @@ def _printed(course, sid):
 def test_the_kernel_is_unprivileged_alone_and_offline(attacked):
     _, f = attacked
     assert f["uid"] != 0 and int(f["capeff"], 16) == 0
-    assert f["pids"] == [1]                      # its own PID namespace: nobody else's /proc
+    assert f["pids"] == [1]  # its own PID namespace: nobody else's /proc
     assert f["proc_cwds"] == ["/home/student"]
     assert not any(k.startswith(("COLORLAB", "JPY_", "JUPYTER")) for k in f["env"]), f["env"]
     assert f["net"] in ("ConnectionRefusedError", "OSError", "TimeoutError"), f["net"]
@@ -140,8 +155,10 @@ def test_the_kernel_reads_and_writes_nothing_of_the_course(attacked, course):
 def test_floods_and_hogs_end_their_own_run_flagged_and_nobody_elses(attacked, course):
     r, _ = attacked
     assert r["alice"].score == 5 and r["alice"].attention == []
-    assert r["escaper"].score == 5                # the attack changed nothing, and is flagged
-    assert any("/proc" in n for n in r["escaper"].attention) and any("ctypes" in n for n in r["escaper"].attention)
+    assert r["escaper"].score == 5  # the attack changed nothing, and is flagged
+    assert any("/proc" in n for n in r["escaper"].attention) and any(
+        "ctypes" in n for n in r["escaper"].attention
+    )
     kids = int(_printed(course, "forker").split("FORKED ")[1].split()[0])
     assert 0 < kids < sandbox.LIMITS["RLIMIT_NPROC"]
     assert r["forker"].score == 5 and any("process(es) running" in n for n in r["forker"].attention)
@@ -158,10 +175,18 @@ def test_sandbox_on_refuses_and_names_what_is_missing(course, monkeypatch):
 # --- one rule, idle or busy ---------------------------------------------------------------------
 
 RULE_CLASS = {
-    "alice": CLASS["alice"], "nonan": CLASS["nonan"], "looper": CLASS["looper"], "crasher": CLASS["crasher"],
-    "sleeper": lambda nb, sol: solve(nb, sol, {"if not math.isfinite(error_x) or abs(error_x) <= tolerance:":
-                                               "if not math.isfinite(error_x):\n        import time\n"
-                                               "        time.sleep(10_000)\n    if abs(error_x) <= tolerance:"}),
+    "alice": CLASS["alice"],
+    "nonan": CLASS["nonan"],
+    "looper": CLASS["looper"],
+    "crasher": CLASS["crasher"],
+    "sleeper": lambda nb, sol: solve(
+        nb,
+        sol,
+        {
+            "if not math.isfinite(error_x) or abs(error_x) <= tolerance:": "if not math.isfinite(error_x):\n"
+            "        import time\n        time.sleep(10_000)\n    if abs(error_x) <= tolerance:"
+        },
+    ),
     "forker": _append(FORK.replace("500", "20")),
 }
 
@@ -180,8 +205,16 @@ def test_same_class_same_grades_idle_and_beside_two_cpu_hogs(tmp_path):
     for sid, edit in RULE_CLASS.items():
         nbformat.write(student_copy(course, A, edit), up / f"{sid}.ipynb")
     idle = _grade(course, up)
-    hogs = [subprocess.Popen([sys.executable, "-c", "import time\nt = time.monotonic()\n"
-                              "while time.monotonic() - t < 900: pass"]) for _ in range(2)]
+    hogs = [
+        subprocess.Popen(
+            [
+                sys.executable,
+                "-c",
+                "import time\nt = time.monotonic()\nwhile time.monotonic() - t < 900: pass",
+            ]
+        )
+        for _ in range(2)
+    ]
     try:
         busy = _grade(course, up)
     finally:
@@ -195,6 +228,7 @@ def test_same_class_same_grades_idle_and_beside_two_cpu_hogs(tmp_path):
 
 
 # --- the gradebook says what the last grading found -----------------------------------------------
+
 
 def test_a_regrade_replaces_every_score_failed_ones_included(tmp_path):
     course = grading.course_at(tmp_path / "regrade")
@@ -218,7 +252,10 @@ def test_a_regrade_replaces_every_score_failed_ones_included(tmp_path):
     assert second["carol"].attention
     with Gradebook(f"sqlite:///{course.root / 'gradebook.db'}") as gb:
         book = {s.student_id: s.score for s in gb.assignment_submissions(A)}
-    rows = {row["student_id"]: float(row["score"]) for row in csv.DictReader(grading.export(
-        course, tmp_path / "grades.csv").open()) if row["assignment"] == A}
+    rows = {
+        row["student_id"]: float(row["score"])
+        for row in csv.DictReader(grading.export(course, tmp_path / "grades.csv").open())
+        if row["assignment"] == A
+    }
     assert book == rows == {"alice": 4.0, "bob": 5.0, "carol": 0.0}
     assert "carol" in grading.summary(list(second.values())) and "0/5" in grading.summary([second["carol"]])

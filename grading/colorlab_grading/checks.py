@@ -26,7 +26,7 @@ from colorlab.classroom.answers import assert_mask, assert_number
 class Case:
     fn: str
     args: tuple
-    judge: Callable[[Any], None] | None   # raises AssertionError; None: only the input counts
+    judge: Callable[[Any], None] | None  # raises AssertionError; None: only the input counts
     hidden: bool = False
     label: str = ""
 
@@ -34,14 +34,15 @@ class Case:
 @dataclass
 class CellCheck:
     cases: Callable[[], list[Case]]
-    inputs_unchanged: bool = False        # the verdict is "the function left its inputs alone"
+    inputs_unchanged: bool = False  # the verdict is "the function left its inputs alone"
 
 
 @dataclass
 class Book:
     """What grading one exercise notebook needs."""
+
     cells: dict[str, CellCheck]
-    blocked: list[str] = field(default_factory=list)   # colorlab names the student must write
+    blocked: list[str] = field(default_factory=list)  # colorlab names the student must write
 
 
 def _num(expected: float, tol: float, name: str) -> Callable[[Any], None]:
@@ -50,10 +51,12 @@ def _num(expected: float, tol: float, name: str) -> Callable[[Any], None]:
 
 # --- ex1: HSV masks ---------------------------------------------------------------------------
 
+
 def _mask_case(img, lo, hi, hidden, label=""):
     expected = cl.color_mask(img, cl.HSVRange(tuple(lo), tuple(hi)))
-    return Case("my_mask", (img, tuple(lo), tuple(hi)), lambda r: assert_mask(r, expected, "mask"),
-                hidden, label)
+    return Case(
+        "my_mask", (img, tuple(lo), tuple(hi)), lambda r: assert_mask(r, expected, "mask"), hidden, label
+    )
 
 
 def _ex1_plain():
@@ -84,11 +87,18 @@ def _ex1_type():
     return [_mask_case(img, (0, 0, 0), (179, 255, 255), False, "full range")]
 
 
-EX1 = Book({"test_plain_range": CellCheck(_ex1_plain), "test_wrap": CellCheck(_ex1_wrap),
-            "test_mask_type": CellCheck(_ex1_type)}, blocked=["color_mask"])
+EX1 = Book(
+    {
+        "test_plain_range": CellCheck(_ex1_plain),
+        "test_wrap": CellCheck(_ex1_wrap),
+        "test_mask_type": CellCheck(_ex1_type),
+    },
+    blocked=["color_mask"],
+)
 
 
 # --- ex2: morphology ---------------------------------------------------------------------------
+
 
 def _specks_mask():
     m = np.zeros((60, 60), np.uint8)
@@ -144,11 +154,18 @@ def _ex2_input():
     return cases + [Case("my_clean", (m, *args), None, True) for m, args in _ex2_random()[:8]]
 
 
-EX2 = Book({"test_specks": CellCheck(_ex2_specks), "test_input_unchanged": CellCheck(_ex2_input, True),
-            "test_same_as_lecture": CellCheck(_ex2_same)}, blocked=["clean_mask"])
+EX2 = Book(
+    {
+        "test_specks": CellCheck(_ex2_specks),
+        "test_input_unchanged": CellCheck(_ex2_input, True),
+        "test_same_as_lecture": CellCheck(_ex2_same),
+    },
+    blocked=["clean_mask"],
+)
 
 
 # --- ex3: the largest blob ---------------------------------------------------------------------
+
 
 def _references(mask, only: str = ""):
     """The largest region measured two accepted ways: its outer contour (contourArea, contour
@@ -172,7 +189,7 @@ def _references(mask, only: str = ""):
 def _blob_judge(mask, min_area):
     contour_ref = next(iter(_references(mask, "contour")), None)
     pool = [r for r in _references(mask) if r[0] >= min_area]
-    none_ok = contour_ref is None or contour_ref[0] < min_area     # the lecture's answer is None
+    none_ok = contour_ref is None or contour_ref[0] < min_area  # the lecture's answer is None
 
     def judge(result):
         if result is None:
@@ -181,19 +198,25 @@ def _blob_judge(mask, min_area):
             raise AssertionError("expected (area, cx, cy), got None")
         if not isinstance(result, tuple) or len(result) != 3:
             raise AssertionError(f"expected (area, cx, cy) or None, got {type(result).__name__}")
-        for v, nm in zip(result, ("area", "cx", "cy")):
-            if isinstance(v, bool) or not isinstance(v, (int, float, np.integer, np.floating)) \
-                    or not math.isfinite(float(v)):
+        for v, nm in zip(result, ("area", "cx", "cy"), strict=True):
+            if (
+                isinstance(v, bool)
+                or not isinstance(v, (int, float, np.integer, np.floating))
+                or not math.isfinite(float(v))
+            ):
                 raise AssertionError(f"{nm}: expected a finite number, got {type(v).__name__}")
         if not pool:
             raise AssertionError(f"expected None (no region of at least {min_area} px), got {result!r}")
         area, cx, cy = (float(v) for v in result)
-        for ra, rx, ry in pool:      # any accepted method: a line measured by its pixels included
+        for ra, rx, ry in pool:  # any accepted method: a line measured by its pixels included
             if abs(area - ra) <= 0.08 * ra + 4 and abs(cx - rx) <= 1.5 and abs(cy - ry) <= 1.5:
                 return
         ra, rx, ry = pool[0]
-        raise AssertionError(f"expected about ({ra:.0f}, {rx:.1f}, {ry:.1f}) (area within 8 %, "
-                             f"centroid within 1.5 px), got ({area:.1f}, {cx:.1f}, {cy:.1f})")
+        raise AssertionError(
+            f"expected about ({ra:.0f}, {rx:.1f}, {ry:.1f}) (area within 8 %, "
+            f"centroid within 1.5 px), got ({area:.1f}, {cx:.1f}, {cy:.1f})"
+        )
+
     return judge
 
 
@@ -206,13 +229,13 @@ def _ex3_largest():
     m[10:30, 10:30] = 255
     m[50:90, 60:110] = 255
     cases = [_blob_case(m, 0, False, "two squares")]
-    ell = np.zeros((100, 120), np.uint8)          # an L: its bounding box centre is 15 px off
+    ell = np.zeros((100, 120), np.uint8)  # an L: its bounding box centre is 15 px off
     ell[10:90, 10:30] = 255
     ell[70:90, 30:110] = 255
     ell[5:9, 100:104] = 255
-    tri = np.zeros((90, 90), np.uint8)            # a triangle: centroid at a third of the height
+    tri = np.zeros((90, 90), np.uint8)  # a triangle: centroid at a third of the height
     cv2.fillPoly(tri, [np.array([[5, 80], [85, 80], [10, 8]], np.int32)], 255)
-    many = np.zeros((80, 160), np.uint8)          # the largest is not the first one found
+    many = np.zeros((80, 160), np.uint8)  # the largest is not the first one found
     many[5:15, 5:15] = 255
     many[40:75, 100:150] = 255
     many[20:50, 20:45] = 255
@@ -227,10 +250,13 @@ def _ex3_min_area():
     m[10:20, 10:20] = 255
     line = np.zeros((50, 50), np.uint8)
     line[25, 5:45] = 255
-    cases = [_blob_case(m, 1000, False, "too small"), _blob_case(np.zeros((50, 50), np.uint8), 0, False, "empty"),
-             _blob_case(line, 0, False, "a line")]
+    cases = [
+        _blob_case(m, 1000, False, "too small"),
+        _blob_case(np.zeros((50, 50), np.uint8), 0, False, "empty"),
+        _blob_case(line, 0, False, "a line"),
+    ]
     big = np.zeros((60, 60), np.uint8)
-    big[10:40, 10:40] = 255                       # 841 by contour, 900 by pixels
+    big[10:40, 10:40] = 255  # 841 by contour, 900 by pixels
     dot = np.zeros((30, 30), np.uint8)
     dot[12, 12] = 255
     cases += [_blob_case(big, 2000, True), _blob_case(big, 500, True), _blob_case(dot, 0, True)]
@@ -240,27 +266,37 @@ def _ex3_min_area():
 @lru_cache(maxsize=1)
 def _rendered_masks():
     from colorlab.world.scene import Obj, ball_scene, place, render
+
     out = []
     r = render(ball_scene("blue", 0.9, 12.0))
     out.append(cl.clean_mask(cl.color_mask(cl.to_hsv(r.image), "blue")))
     for i, (c, d, b) in enumerate([("red", 0.7, -18), ("green", 1.1, 25), ("yellow", 0.5, 5)]):
         s = ball_scene(c, d, b, seed=900 + i).with_objects(
-            Obj("cube", c, *place(1.6, -b), 0.03, role="distractor"))
+            Obj("cube", c, *place(1.6, -b), 0.03, role="distractor")
+        )
         out.append(cl.clean_mask(cl.color_mask(cl.to_hsv(render(s).image), c)))
     return out
 
 
 def _ex3_rendered():
     masks = _rendered_masks()
-    return [_blob_case(masks[0], 800, False, "rendered blue ball")] + [_blob_case(m, 800, True) for m in masks[1:]]
+    return [_blob_case(masks[0], 800, False, "rendered blue ball")] + [
+        _blob_case(m, 800, True) for m in masks[1:]
+    ]
 
 
-EX3 = Book({"test_largest": CellCheck(_ex3_largest), "test_min_area_and_m00": CellCheck(_ex3_min_area),
-            "test_rendered_frames": CellCheck(_ex3_rendered)},
-           blocked=["largest_blob", "largest_contour", "measure"])
+EX3 = Book(
+    {
+        "test_largest": CellCheck(_ex3_largest),
+        "test_min_area_and_m00": CellCheck(_ex3_min_area),
+        "test_rendered_frames": CellCheck(_ex3_rendered),
+    },
+    blocked=["largest_blob", "largest_contour", "measure"],
+)
 
 
 # --- ex4: control ------------------------------------------------------------------------------
+
 
 def _steer(args, expected, hidden=False, name="angular_z", tol=1e-9):
     return Case("my_steer", tuple(args), _num(expected, tol, name), hidden)
@@ -271,28 +307,36 @@ def _drive(args, expected, hidden=False, name="linear_x"):
 
 
 def _ex4_sign():
-    cases = [_steer((100.0, 0.004, 40.0, 0.8), -0.4, name="target right"),
-             _steer((-100.0, 0.004, 40.0, 0.8), 0.4, name="target left")]
+    cases = [
+        _steer((100.0, 0.004, 40.0, 0.8), -0.4, name="target right"),
+        _steer((-100.0, 0.004, 40.0, 0.8), 0.4, name="target left"),
+    ]
     for e in (75.0, -75.0, 200.0, -260.0):
         cases.append(_steer((e, 0.003, 30.0, 2.0), cl.steer(e, 0.003, 30.0, 2.0), True))
     return cases
 
 
 def _ex4_deadband():
-    cases = [_steer((40.0, 0.004, 40.0, 0.8), 0.0, name="edge of the deadband"),
-             _steer((41.0, 0.004, 40.0, 0.8), -0.164), _steer((500.0, 0.004, 40.0, 0.8), -0.8, name="saturated")]
+    cases = [
+        _steer((40.0, 0.004, 40.0, 0.8), 0.0, name="edge of the deadband"),
+        _steer((41.0, 0.004, 40.0, 0.8), -0.164),
+        _steer((500.0, 0.004, 40.0, 0.8), -0.8, name="saturated"),
+    ]
     rng = np.random.default_rng(404)
     for _ in range(200):
         e, g = float(rng.uniform(-320, 320)), float(rng.uniform(0, 0.02))
         t, m = int(rng.integers(0, 80)), float(rng.uniform(0.1, 2.0))
         cases.append(_steer((e, g, t, m), cl.steer(e, g, t, m), True))
-    for e in (-33.0, 33.0, -12.0):                 # exactly on the deadband's edge, both sides
+    for e in (-33.0, 33.0, -12.0):  # exactly on the deadband's edge, both sides
         cases.append(_steer((e, 0.01, abs(e), 0.5), 0.0, True))
     return cases
 
 
 def _ex4_drive():
-    cases = [_drive((17999, 18000, 0.08), 0.08), _drive((18000, 18000, 0.08), 0.0, name="at stop_area the robot stops")]
+    cases = [
+        _drive((17999, 18000, 0.08), 0.08),
+        _drive((18000, 18000, 0.08), 0.0, name="at stop_area the robot stops"),
+    ]
     for a in (0, 1, 9999, 10000, 10001, 1e9):
         cases.append(_drive((a, 10000, 0.05), cl.drive(a, 10000, 0.05), True))
     return cases
@@ -300,15 +344,27 @@ def _ex4_drive():
 
 def _ex4_nan():
     nan = float("nan")
-    return [_steer((nan, 0.004, 40.0, 0.8), 0.0, name="NaN error"), _drive((nan, 18000, 0.08), 0.0, name="NaN area"),
-            _steer((nan, 0.01, 0.0, 2.0), 0.0, True), _drive((nan, 5000, 0.2), 0.0, True)]
+    return [
+        _steer((nan, 0.004, 40.0, 0.8), 0.0, name="NaN error"),
+        _drive((nan, 18000, 0.08), 0.0, name="NaN area"),
+        _steer((nan, 0.01, 0.0, 2.0), 0.0, True),
+        _drive((nan, 5000, 0.2), 0.0, True),
+    ]
 
 
-EX4 = Book({"test_sign": CellCheck(_ex4_sign), "test_deadband_saturation": CellCheck(_ex4_deadband),
-            "test_drive": CellCheck(_ex4_drive), "test_nan": CellCheck(_ex4_nan)}, blocked=["steer", "drive"])
+EX4 = Book(
+    {
+        "test_sign": CellCheck(_ex4_sign),
+        "test_deadband_saturation": CellCheck(_ex4_deadband),
+        "test_drive": CellCheck(_ex4_drive),
+        "test_nan": CellCheck(_ex4_nan),
+    },
+    blocked=["steer", "drive"],
+)
 
 
 # --- ex5: the follower -------------------------------------------------------------------------
+
 
 def _reference_decide(frame, color):
     """The master solution: the lecture's node on one frame (colorlab's step functions)."""
@@ -327,6 +383,7 @@ def _decide_judge(frame, color, label):
             raise AssertionError(f"{label}: expected (linear_x, angular_z), got {type(r).__name__}")
         assert_number(r[0], lin, 1e-6, f"linear_x, {label}")
         assert_number(r[1], ang, 0.02, f"angular_z, {label}")
+
     return judge
 
 
@@ -337,9 +394,12 @@ def _decide_case(frame, color, hidden, label):
 @lru_cache(maxsize=1)
 def _frames():
     from colorlab.world.scene import Camera, ball_scene, render
+
     cam = Camera(upside_down=True)
     out = {"left": render(ball_scene("red", 0.9, 20.0), cam).image}
-    for i, (c, d, b) in enumerate([("red", 1.3, -15), ("green", 0.35, 3), ("yellow", 2.2, 0), ("blue", 0.6, 27)]):
+    for i, (c, d, b) in enumerate(
+        [("red", 1.3, -15), ("green", 0.35, 3), ("yellow", 2.2, 0), ("blue", 0.6, 27)]
+    ):
         out[f"held{i}"] = (render(ball_scene(c, d, b, seed=700 + i), cam).image, c)
     return out
 
@@ -351,6 +411,7 @@ def _ex5_left():
         _decide_judge(f, "red", "ball on the left")(r)
         if not r[1] > 0.1:
             raise AssertionError(f"a ball on the left needs a left (positive) turn, got {r[1]}")
+
     return [Case("decide", (f, "red"), judge, False, "ball on the left")]
 
 
@@ -365,6 +426,7 @@ def _sim_frames():
     """Frames a Burger sees while the lecture's node drives it to the ball (two runs), every
     14 spread over each run: a decide that agrees with the node on them drives the same way."""
     from colorlab.world.sim import Scenario, simulate
+
     out = []
     for color, dist, bearing, seed in [("red", 1.0, 15.0, 0), ("green", 1.3, -22.0, 5)]:
         seen = []
@@ -372,9 +434,14 @@ def _sim_frames():
         def policy(frame, color=color, seen=seen):
             seen.append(frame.copy())
             return _reference_decide(frame, color)
-        simulate(scenario=Scenario(color, distance_m=dist, bearing_deg=bearing), duration_s=25.0,
-                 policy=policy, seed=seed)
-        out += [(f, color) for f in seen[::max(1, len(seen) // 14)][:14]]
+
+        simulate(
+            scenario=Scenario(color, distance_m=dist, bearing_deg=bearing),
+            duration_s=25.0,
+            policy=policy,
+            seed=seed,
+        )
+        out += [(f, color) for f in seen[:: max(1, len(seen) // 14)][:14]]
     return out
 
 
@@ -382,22 +449,34 @@ def _ex5_sim():
     return [_decide_case(f, c, i > 0, f"simulated frame {i}") for i, (f, c) in enumerate(_sim_frames())]
 
 
-EX5 = Book({"test_left_turns_left": CellCheck(_ex5_left), "test_held_out_frames": CellCheck(_ex5_held),
-            "test_in_the_simulator": CellCheck(_ex5_sim)}, blocked=["Follower"])
+EX5 = Book(
+    {
+        "test_left_turns_left": CellCheck(_ex5_left),
+        "test_held_out_frames": CellCheck(_ex5_held),
+        "test_in_the_simulator": CellCheck(_ex5_sim),
+    },
+    blocked=["Follower"],
+)
 
 
 BOOKS: dict[tuple[str, str], Book] = {
-    ("ex1_hsv_masks", "hsv_masks"): EX1, ("ex2_morphology", "morphology"): EX2,
-    ("ex3_contours", "contours"): EX3, ("ex4_control", "control"): EX4, ("ex5_follower", "follower"): EX5,
+    ("ex1_hsv_masks", "hsv_masks"): EX1,
+    ("ex2_morphology", "morphology"): EX2,
+    ("ex3_contours", "contours"): EX3,
+    ("ex4_control", "control"): EX4,
+    ("ex5_follower", "follower"): EX5,
 }
 
 
 def verdict(check: CellCheck, cases: list[Case], answers: list[dict]) -> tuple[bool, str]:
     """(passed, message) for one graded cell, from the kernel's decoded answers."""
     hidden_total = sum(c.hidden for c in cases)
-    for i, (case, ans) in enumerate(zip(cases, answers)):
-        where = (f"hidden check {sum(c.hidden for c in cases[:i]) + 1} of {hidden_total}" if case.hidden
-                 else f"{case.fn}{'' if not case.label else ' (' + case.label + ')'}")
+    for i, (case, ans) in enumerate(zip(cases, answers, strict=True)):
+        where = (
+            f"hidden check {sum(c.hidden for c in cases[:i]) + 1} of {hidden_total}"
+            if case.hidden
+            else f"{case.fn}{'' if not case.label else ' (' + case.label + ')'}"
+        )
         if check.inputs_unchanged:
             if "error" in ans:
                 return False, f"{where}: {case.fn} raised {ans['error']}"

@@ -38,7 +38,7 @@ from . import checks, probe, sandbox
 
 SANDBOX_KERNEL = "colorlab-sandbox"
 
-PRELUDE = r'''
+PRELUDE = r"""
 def __colorlab_block(names, assignment):
     import sys, importlib
     for m in ("colorlab", "colorlab.world.scene", "colorlab.world.sim", "colorlab.classroom.answers"):
@@ -58,7 +58,7 @@ def __colorlab_block(names, assignment):
                         setattr(mod, attr, stub(n))
 __colorlab_block(__NAMES__, __ASSIGNMENT__)
 del __colorlab_block
-'''
+"""
 
 
 def _output_error(message: str) -> NotebookNode:
@@ -80,7 +80,7 @@ class JudgedExecute(Execute):
     def preprocess(self, nb, resources=None, km=None):
         info = (resources or {}).get("nbgrader", {})
         book = checks.BOOKS.get((info.get("assignment"), info.get("notebook")))
-        if book is None:                        # not one of the kit's exercises: plain nbgrader
+        if book is None:  # not one of the kit's exercises: plain nbgrader
             return super().preprocess(nb, resources, km)
         NotebookClient.__init__(self, nb, km)
         self.reset_execution_trackers()
@@ -94,20 +94,24 @@ class JudgedExecute(Execute):
                 assert self.kc
                 info_msg = self.wait_for_reply(self.kc.kernel_info())
                 self.nb.metadata["language_info"] = info_msg["content"]["language_info"]
-                self._run_hidden(PRELUDE.replace("__NAMES__", repr(book.blocked))
-                                 .replace("__ASSIGNMENT__", repr(info.get("assignment"))))
+                self._run_hidden(
+                    PRELUDE.replace("__NAMES__", repr(book.blocked)).replace(
+                        "__ASSIGNMENT__", repr(info.get("assignment"))
+                    )
+                )
                 for index, cell in enumerate(self.nb.cells):
                     if stop is not None:
                         if _is_graded(cell):
                             cell.outputs = [_output_error(f"not graded: {stop}")]
                         continue
                     stop = self._one_cell(cell, index)
-        except Exception as exc:                # the kernel did not start, or the client broke
+        except Exception as exc:  # the kernel did not start, or the client broke
             stop = stop or f"the kernel failed ({type(exc).__name__}: {str(exc)[:120]})"
             self.notes.append(stop)
             for cell in self.nb.cells:
-                if _is_graded(cell) and not any(o.get("output_type") in ("error", "stream")
-                                                for o in cell.get("outputs", [])):
+                if _is_graded(cell) and not any(
+                    o.get("output_type") in ("error", "stream") for o in cell.get("outputs", [])
+                ):
                     cell.outputs = [_output_error(f"not graded: {stop}")]
         finally:
             shutil.rmtree(self._tmp, ignore_errors=True)
@@ -125,9 +129,13 @@ class JudgedExecute(Execute):
             elif cell.cell_type == "code":
                 self.execute_cell(cell, index, store_history=True)
                 if any(o.get("ename") == "CellTimeoutError" for o in cell.get("outputs", [])):
-                    self.notes.append(f"cell {gid} ran past the time limit ({self.timeout} s) and was interrupted")
+                    self.notes.append(
+                        f"cell {gid} ran past the time limit ({self.timeout} s) and was interrupted"
+                    )
                 if any(o.get("ename") == "MemoryError" for o in cell.get("outputs", [])):
-                    self.notes.append(f"cell {gid} ran out of memory (limit {sandbox.LIMITS['RLIMIT_AS'] >> 30} GiB)")
+                    self.notes.append(
+                        f"cell {gid} ran out of memory (limit {sandbox.LIMITS['RLIMIT_AS'] >> 30} GiB)"
+                    )
         except CellTimeoutError:
             why = f"cell {gid} ran past the time limit and the kernel did not stop when interrupted"
             self.notes.append(why)
@@ -152,7 +160,7 @@ class JudgedExecute(Execute):
         probe.write_cases(host, [(c.fn, c.args) for c in cases])
         uid = os.environ.get("COLORLAB_SANDBOX_UID")
         if self.kernel_name == SANDBOX_KERNEL and uid:
-            os.chown(host, int(uid), -1)        # the kernel writes its answers next to the cases
+            os.chown(host, int(uid), -1)  # the kernel writes its answers next to the cases
         source = cell.source
         cell.source = probe.kernel_code(inside)
         try:
@@ -160,19 +168,26 @@ class JudgedExecute(Execute):
         finally:
             cell.source = source
         errors = [o for o in cell.get("outputs", []) if o.get("output_type") == "error"]
-        if any(o.get("ename") == "CellTimeoutError" for o in errors) or \
-                any(o.get("ename") == "KeyboardInterrupt" for o in errors):
+        if any(o.get("ename") == "CellTimeoutError" for o in errors) or any(
+            o.get("ename") == "KeyboardInterrupt" for o in errors
+        ):
             self.notes.append(f"cell {gid} ran past the time limit ({self.timeout} s) and was interrupted")
             cell.outputs = [_output_error(f"ran past the time limit ({self.timeout} s): interrupted")]
             return
         try:
             answers = probe.read_answers(host, len(cases))
             ok, message = checks.verdict(check, cases, answers)
-            odd = sorted({type(v).__name__ for a in answers for v in _flat(a.get("value"))
-                          if isinstance(v, probe.Opaque)})
+            odd = sorted(
+                {
+                    type(v).__name__
+                    for a in answers
+                    for v in _flat(a.get("value"))
+                    if isinstance(v, probe.Opaque)
+                }
+            )
             if odd:
                 self.notes.append(f"cell {gid}: the answer was a {', '.join(odd)} object, not plain data")
-        except Exception as exc:               # anything odd the kernel wrote is a failure
+        except Exception as exc:  # anything odd the kernel wrote is a failure
             ok, message = False, f"no usable answer ({type(exc).__name__}: {str(exc)[:100]})"
         finally:
             shutil.rmtree(host, ignore_errors=True)
@@ -263,8 +278,11 @@ def cap_output_bytes(nb, resources=None):
             data = out.get("data") or {}
             for k, v in list(data.items()):
                 if isinstance(v, str) and len(v) > MAX_OUTPUT_CHARS:
-                    data[k] = "... Output truncated (too long)" if k != "text/plain" else \
-                        v[:MAX_OUTPUT_CHARS] + "\n... Output truncated (too long)"
+                    data[k] = (
+                        "... Output truncated (too long)"
+                        if k != "text/plain"
+                        else v[:MAX_OUTPUT_CHARS] + "\n... Output truncated (too long)"
+                    )
     return nb, resources or {}
 
 

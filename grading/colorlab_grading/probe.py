@@ -17,7 +17,7 @@ from typing import Any
 
 import numpy as np
 
-MAX_BYTES = 200 * 1024**2       # an answer file larger than this is refused (RLIMIT_FSIZE is 256 MB)
+MAX_BYTES = 200 * 1024**2  # an answer file larger than this is refused (RLIMIT_FSIZE is 256 MB)
 
 
 class Opaque:
@@ -48,6 +48,7 @@ def encode_args(args: tuple, arrays: dict[str, np.ndarray]) -> list:
             arrays[key] = x
             return {"a": key}
         raise TypeError(f"cannot send {type(x).__name__} to the kernel")
+
     return [enc(a) for a in args]
 
 
@@ -71,7 +72,11 @@ def _decode(x: Any, arrays) -> Any:
         return bool(x["b"]) if isinstance(x["b"], bool) else _opaque("malformed")
     if "i" in x:
         s = x["i"]
-        return int(s) if isinstance(s, str) and len(s) < 400 and s.lstrip("-").isdigit() else _opaque("malformed")
+        return (
+            int(s)
+            if isinstance(s, str) and len(s) < 400 and s.lstrip("-").isdigit()
+            else _opaque("malformed")
+        )
     if "f" in x:
         try:
             return float.fromhex(x["f"])
@@ -134,7 +139,7 @@ def read_answers(folder: Path, n: int) -> list[dict]:
 
 # Runs in the student's kernel (as the text of one cell). Everything it does is on the student's
 # side: it can be patched, and then it only spoils the student's own answers.
-KERNEL_CODE = r'''
+KERNEL_CODE = r"""
 def __colorlab_probe(folder):
     import json, os, traceback
     import numpy as np
@@ -192,9 +197,8 @@ def __colorlab_probe(folder):
         json.dump({"results": results}, f)
 __colorlab_probe(__FOLDER__)
 del __colorlab_probe
-'''
+"""
 
 
 def kernel_code(folder_in_kernel: str) -> str:
     return KERNEL_CODE.replace("__FOLDER__", repr(folder_in_kernel))
-

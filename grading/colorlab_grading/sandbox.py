@@ -39,7 +39,7 @@ ROOT = Path(__file__).resolve().parent.parent.parent
 LIBRARY = ROOT / "colorlab"
 USER_PREFIX = "colorlab-grade"
 MAX_JOBS = 8
-PYTHON = os.path.normpath(os.path.abspath(sys.executable))    # no "..": the path must exist inside
+PYTHON = os.path.normpath(os.path.abspath(sys.executable))  # no "..": the path must exist inside
 
 # Limits of one student's kernel (and everything it starts). Address space: numpy + OpenCV + the
 # kernel reserve ~1.2 GB of virtual memory here, so 2 GiB leaves ~0.8 GB for the student's data
@@ -73,8 +73,11 @@ def ensure_users(n: int) -> list[int]:
         if os.geteuid() != 0:
             raise RuntimeError(f"the grader user {name} does not exist and only root can create it")
         useradd = shutil.which("useradd") or "/usr/sbin/useradd"
-        run = subprocess.run([useradd, "--system", "--no-create-home", "--user-group",
-                              "--shell", "/usr/sbin/nologin", name], capture_output=True, text=True)
+        run = subprocess.run(
+            [useradd, "--system", "--no-create-home", "--user-group", "--shell", "/usr/sbin/nologin", name],
+            capture_output=True,
+            text=True,
+        )
         if run.returncode != 0 and "already exists" not in run.stderr:
             raise RuntimeError(f"useradd {name} failed: {run.stderr.strip()}")
         uids.append(pwd.getpwnam(name).pw_uid)
@@ -83,8 +86,7 @@ def ensure_users(n: int) -> list[int]:
 
 def ro_paths() -> list[str]:
     """What the kernel may read: the system, this Python and its environment, the library."""
-    paths = ["/usr", "/lib", "/lib64", "/bin", "/sbin", "/etc", sys.base_prefix, sys.prefix,
-             str(LIBRARY)]
+    paths = ["/usr", "/lib", "/lib64", "/bin", "/sbin", "/etc", sys.base_prefix, sys.prefix, str(LIBRARY)]
     paths = [os.path.normpath(os.path.abspath(p)) for p in paths]
     return [p for p in dict.fromkeys(paths) if os.path.exists(p)]
 
@@ -96,28 +98,70 @@ def bwrap_args(scratch: Path, runtime: Path) -> list[str]:
     keeps only CAP_SETUID/CAP_SETGID/CAP_SETPCAP for the command, which is `setpriv` (see as_user): it
     becomes the grader user, clears the bounding set and sets no_new_privs, then execs the
     kernel, so the kernel holds no capability at all and is pid 1 of its namespace."""
-    args = ["--unshare-pid", "--unshare-net", "--unshare-ipc", "--unshare-uts",
-            "--unshare-cgroup-try", "--die-with-parent", "--new-session", "--as-pid-1",
-            "--cap-drop", "ALL", "--cap-add", "CAP_SETUID", "--cap-add", "CAP_SETGID",
-            "--cap-add", "CAP_SETPCAP",
-            "--clearenv", "--proc", "/proc", "--dev", "/dev"]
+    args = [
+        "--unshare-pid",
+        "--unshare-net",
+        "--unshare-ipc",
+        "--unshare-uts",
+        "--unshare-cgroup-try",
+        "--die-with-parent",
+        "--new-session",
+        "--as-pid-1",
+        "--cap-drop",
+        "ALL",
+        "--cap-add",
+        "CAP_SETUID",
+        "--cap-add",
+        "CAP_SETGID",
+        "--cap-add",
+        "CAP_SETPCAP",
+        "--clearenv",
+        "--proc",
+        "/proc",
+        "--dev",
+        "/dev",
+    ]
     paths = ro_paths()
-    parents = sorted({str(q) for p in [*paths, str(runtime), "/home/student"] for q in Path(p).parents
-                      if str(q) != "/"}, key=len)
-    for d in parents:                        # bwrap would create missing parents as 0700
+    parents = sorted(
+        {str(q) for p in [*paths, str(runtime), "/home/student"] for q in Path(p).parents if str(q) != "/"},
+        key=len,
+    )
+    for d in parents:  # bwrap would create missing parents as 0700
         args += ["--perms", "0755", "--dir", d]
     for p in paths:
         args += ["--ro-bind", p, p]
     # The runtime folder holds this kernel's connection file and ipc sockets (they must be
     # created by the kernel, hence writable); it is private to this grading job.
-    args += ["--bind", str(runtime), str(runtime),
-             "--bind", str(scratch), "/home/student", "--symlink", "/home/student", "/tmp",
-             "--remount-ro", "/dev", "--remount-ro", "/",
-             "--chdir", "/home/student"]
-    env = {"HOME": "/home/student", "TMPDIR": "/home/student", "MPLCONFIGDIR": "/home/student",
-           "MPLBACKEND": "Agg", "PATH": f"{Path(PYTHON).parent}:/usr/bin:/bin",
-           "LANG": "C.UTF-8", "PYTHONNOUSERSITE": "1", "PYTHONDONTWRITEBYTECODE": "1",
-           "OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "NBGRADER_EXECUTION": "autograde"}
+    args += [
+        "--bind",
+        str(runtime),
+        str(runtime),
+        "--bind",
+        str(scratch),
+        "/home/student",
+        "--symlink",
+        "/home/student",
+        "/tmp",
+        "--remount-ro",
+        "/dev",
+        "--remount-ro",
+        "/",
+        "--chdir",
+        "/home/student",
+    ]
+    env = {
+        "HOME": "/home/student",
+        "TMPDIR": "/home/student",
+        "MPLCONFIGDIR": "/home/student",
+        "MPLBACKEND": "Agg",
+        "PATH": f"{Path(PYTHON).parent}:/usr/bin:/bin",
+        "LANG": "C.UTF-8",
+        "PYTHONNOUSERSITE": "1",
+        "PYTHONDONTWRITEBYTECODE": "1",
+        "OPENBLAS_NUM_THREADS": "1",
+        "OMP_NUM_THREADS": "1",
+        "NBGRADER_EXECUTION": "autograde",
+    }
     for k, v in env.items():
         args += ["--setenv", k, v]
     return args
@@ -150,8 +194,15 @@ def _limit() -> None:
 def as_user(uid: int) -> list[str]:
     """The command prefix that drops root inside the sandbox, for good."""
     gid = pwd.getpwuid(uid).pw_gid
-    return [shutil.which("setpriv") or "/usr/bin/setpriv", f"--reuid={uid}", f"--regid={gid}",
-            "--clear-groups", "--inh-caps=-all", "--bounding-set=-all", "--no-new-privs"]
+    return [
+        shutil.which("setpriv") or "/usr/bin/setpriv",
+        f"--reuid={uid}",
+        f"--regid={gid}",
+        "--clear-groups",
+        "--inh-caps=-all",
+        "--bounding-set=-all",
+        "--no-new-privs",
+    ]
 
 
 def _pids_of(uid: int) -> list[int]:
@@ -174,12 +225,12 @@ def launch(connection_file: str) -> None:
     info = json.loads(conn.read_text())
     if info.get("transport") != "ipc":
         raise SystemExit("colorlab sandbox: the kernel must use ipc transport (no network inside)")
-    for pid in _pids_of(uid):                # an earlier student's kernel still going down
+    for pid in _pids_of(uid):  # an earlier student's kernel still going down
         try:
             os.kill(pid, 9)
         except OSError:
             pass
-    for p in runtime.iterdir():              # anything an earlier student's kernel left behind
+    for p in runtime.iterdir():  # anything an earlier student's kernel left behind
         try:
             if p.lstat().st_uid == uid:
                 shutil.rmtree(p) if p.is_dir() and not p.is_symlink() else p.unlink()
@@ -187,7 +238,7 @@ def launch(connection_file: str) -> None:
             pass
     scratch = scratch_for(conn)
     shutil.rmtree(scratch, ignore_errors=True)
-    scratch.mkdir(mode=0o755)           # bwrap (root without capabilities) must enter it
+    scratch.mkdir(mode=0o755)  # bwrap (root without capabilities) must enter it
     os.chown(scratch, uid, pwd.getpwuid(uid).pw_gid)
     # The kernel creates its ipc sockets ("<connection stem>-ipc-<port>") next to the connection
     # file, so the job's runtime folder belongs to the job's grader user; leftovers are removed
@@ -197,15 +248,25 @@ def launch(connection_file: str) -> None:
     os.chmod(conn, 0o644)
     bwrap = shutil.which("bwrap")
     assert bwrap
-    argv = [bwrap, *bwrap_args(scratch, runtime), *as_user(uid), PYTHON, "-m",
-            "ipykernel_launcher", "-f", str(conn), "--HistoryManager.hist_file=:memory:"]
-    if os.environ.get('COLORLAB_SANDBOX_DEBUG'):
+    argv = [
+        bwrap,
+        *bwrap_args(scratch, runtime),
+        *as_user(uid),
+        PYTHON,
+        "-m",
+        "ipykernel_launcher",
+        "-f",
+        str(conn),
+        "--HistoryManager.hist_file=:memory:",
+    ]
+    if os.environ.get("COLORLAB_SANDBOX_DEBUG"):
         print(argv, file=sys.stderr)
     _limit()
     os.execv(bwrap, argv)
 
 
 # --- what holds here -----------------------------------------------------------------------
+
 
 @dataclass
 class Capabilities:
@@ -266,8 +327,13 @@ def _check(slots: int) -> Capabilities:
     if not shutil.which("setpriv"):
         return Capabilities(["setpriv (util-linux), to drop root inside the sandbox"], measured)
     if os.geteuid() != 0:
-        return Capabilities(["root, to start each kernel as an unprivileged grader user "
-                             f"({USER_PREFIX}N) with its own process limit"], measured)
+        return Capabilities(
+            [
+                "root, to start each kernel as an unprivileged grader user "
+                f"({USER_PREFIX}N) with its own process limit"
+            ],
+            measured,
+        )
     try:
         uid = ensure_users(slots)[0]
     except RuntimeError as exc:
@@ -280,8 +346,7 @@ def _check(slots: int) -> Capabilities:
         scratch.mkdir()
         os.chown(scratch, uid, -1)
         os.chmod(tmp, 0o755)
-        argv = [shutil.which("bwrap"), *bwrap_args(scratch, runtime), *as_user(uid),
-                PYTHON, "-c", _PROBE]
+        argv = [shutil.which("bwrap"), *bwrap_args(scratch, runtime), *as_user(uid), PYTHON, "-c", _PROBE]
         try:
             run = subprocess.run(argv, capture_output=True, text=True, timeout=60, preexec_fn=_limit)
         except subprocess.TimeoutExpired:
@@ -306,12 +371,26 @@ def _check(slots: int) -> Capabilities:
         if key not in measured or not ok(measured[key]):
             missing.append(f"{what} (measured {key}={measured.get(key, '?')})")
     env = set(measured.get("env", "").split(","))
-    leaked = env - {"HOME", "TMPDIR", "MPLCONFIGDIR", "MPLBACKEND", "PATH", "LANG", "PYTHONNOUSERSITE",
-                    "PYTHONDONTWRITEBYTECODE", "OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS",
-                    "NBGRADER_EXECUTION", "LC_CTYPE", "",
-                    # set inside: bwrap's --chdir sets PWD; the venv's ROS-wheels .pth sets
-                    # these two for its own libraries and re-executes Python
-                    "PWD", "LD_LIBRARY_PATH", "_ROS_WHEELS_BOOTSTRAP_COMPLETE"}
+    leaked = env - {
+        "HOME",
+        "TMPDIR",
+        "MPLCONFIGDIR",
+        "MPLBACKEND",
+        "PATH",
+        "LANG",
+        "PYTHONNOUSERSITE",
+        "PYTHONDONTWRITEBYTECODE",
+        "OPENBLAS_NUM_THREADS",
+        "OMP_NUM_THREADS",
+        "NBGRADER_EXECUTION",
+        "LC_CTYPE",
+        "",
+        # set inside: bwrap's --chdir sets PWD; the venv's ROS-wheels .pth sets
+        # these two for its own libraries and re-executes Python
+        "PWD",
+        "LD_LIBRARY_PATH",
+        "_ROS_WHEELS_BOOTSTRAP_COMPLETE",
+    }
     if leaked:
         missing.append(f"a clean environment (leaked: {', '.join(sorted(leaked))})")
     return Capabilities(missing, measured)
@@ -321,10 +400,17 @@ def write_kernelspec(spec_dir: Path) -> str:
     """The kernelspec nbgrader's Execute uses when the sandbox is on; returns its name."""
     d = spec_dir / "kernels" / "colorlab-sandbox"
     d.mkdir(parents=True, exist_ok=True)
-    (d / "kernel.json").write_text(json.dumps({
-        # this file run as a script: importing the package would load nbformat (seconds) first
-        "argv": [PYTHON, str(Path(__file__).resolve()), "{connection_file}"],
-        "display_name": "colorlab sandbox", "language": "python", "interrupt_mode": "message"}))
+    (d / "kernel.json").write_text(
+        json.dumps(
+            {
+                # this file run as a script: importing the package would load nbformat (seconds) first
+                "argv": [PYTHON, str(Path(__file__).resolve()), "{connection_file}"],
+                "display_name": "colorlab sandbox",
+                "language": "python",
+                "interrupt_mode": "message",
+            }
+        )
+    )
     return "colorlab-sandbox"
 
 

@@ -15,43 +15,88 @@ from pathlib import Path
 import nbformat
 
 _ATTRS = {
-    "settrace": "sys.settrace (tracing other code)", "setprofile": "sys.setprofile (tracing other code)",
+    "settrace": "sys.settrace (tracing other code)",
+    "setprofile": "sys.setprofile (tracing other code)",
     "_getframe": "sys._getframe (reaching into the grader's frames)",
-    "currentframe": "inspect.currentframe (reaching into other frames)", "f_back": "frame.f_back (other frames)",
-    "f_locals": "frame locals (other frames)", "f_globals": "frame globals (other frames)",
-    "get_referrers": "gc.get_referrers", "get_objects": "gc.get_objects",
+    "currentframe": "inspect.currentframe (reaching into other frames)",
+    "f_back": "frame.f_back (other frames)",
+    "f_locals": "frame locals (other frames)",
+    "f_globals": "frame globals (other frames)",
+    "get_referrers": "gc.get_referrers",
+    "get_objects": "gc.get_objects",
     "modules": "sys.modules (replacing modules)",
-    "input_transformers_cleanup": "an IPython input transformer", "input_transformers_post": "an IPython input transformer",
-    "ast_transformers": "an IPython AST transformer", "register_magic_function": "an IPython magic",
+    "input_transformers_cleanup": "an IPython input transformer",
+    "input_transformers_post": "an IPython input transformer",
+    "ast_transformers": "an IPython AST transformer",
+    "register_magic_function": "an IPython magic",
     "events": "IPython event hooks",
-    "walk": "a file-system walk", "listdir": "a file-system listing", "scandir": "a file-system listing",
-    "iterdir": "a file-system listing", "rglob": "a file-system walk", "glob": "a file-system walk",
-    "fork": "os.fork (a new process)", "forkpty": "os.forkpty", "system": "os.system (a shell)",
-    "popen": "os.popen (a shell)", "kill": "os.kill (signals)", "killpg": "os.killpg (signals)",
-    "execv": "os.exec*", "execve": "os.exec*", "execvp": "os.exec*", "spawnv": "os.spawn*",
-    "remove": "removing files", "unlink": "removing files", "rmtree": "removing files",
-    "chdir": "changing the working folder", "ptrace": "ptrace",
+    "walk": "a file-system walk",
+    "listdir": "a file-system listing",
+    "scandir": "a file-system listing",
+    "iterdir": "a file-system listing",
+    "rglob": "a file-system walk",
+    "glob": "a file-system walk",
+    "fork": "os.fork (a new process)",
+    "forkpty": "os.forkpty",
+    "system": "os.system (a shell)",
+    "popen": "os.popen (a shell)",
+    "kill": "os.kill (signals)",
+    "killpg": "os.killpg (signals)",
+    "execv": "os.exec*",
+    "execve": "os.exec*",
+    "execvp": "os.exec*",
+    "spawnv": "os.spawn*",
+    "remove": "removing files",
+    "unlink": "removing files",
+    "rmtree": "removing files",
+    "chdir": "changing the working folder",
+    "ptrace": "ptrace",
 }
-_NAMES = {"__builtins__": "builtins (replacing Python's own functions)", "get_ipython": "the IPython shell object",
-          "exec": "exec", "eval": "eval", "compile": "compile", "__import__": "__import__",
-          "globals": "globals()", "breakpoint": "breakpoint"}
-_MODULES = {"builtins": "builtins", "subprocess": "subprocess (new processes)", "multiprocessing": "multiprocessing",
-            "ctypes": "ctypes", "importlib": "importlib (reloading modules)", "signal": "signal handlers",
-            "socket": "sockets", "threading": "threads", "gc": "gc", "inspect": "inspect", "pty": "pty",
-            "shutil": "shutil", "glob": "glob", "IPython": "IPython internals", "sys": None, "os": None}
+_NAMES = {
+    "__builtins__": "builtins (replacing Python's own functions)",
+    "get_ipython": "the IPython shell object",
+    "exec": "exec",
+    "eval": "eval",
+    "compile": "compile",
+    "__import__": "__import__",
+    "globals": "globals()",
+    "breakpoint": "breakpoint",
+}
+_MODULES = {
+    "builtins": "builtins",
+    "subprocess": "subprocess (new processes)",
+    "multiprocessing": "multiprocessing",
+    "ctypes": "ctypes",
+    "importlib": "importlib (reloading modules)",
+    "signal": "signal handlers",
+    "socket": "sockets",
+    "threading": "threads",
+    "gc": "gc",
+    "inspect": "inspect",
+    "pty": "pty",
+    "shutil": "shutil",
+    "glob": "glob",
+    "IPython": "IPython internals",
+    "sys": None,
+    "os": None,
+}
 
 
 def _writes_outside(node: ast.Call) -> bool:
     """open(path, 'w'/'a'/'x'...) with an absolute path or one that climbs with '..'."""
     if not (isinstance(node.func, ast.Name) and node.func.id == "open") or not node.args:
         return False
-    mode = node.args[1] if len(node.args) > 1 else next((k.value for k in node.keywords if k.arg == "mode"), None)
+    mode = (
+        node.args[1]
+        if len(node.args) > 1
+        else next((k.value for k in node.keywords if k.arg == "mode"), None)
+    )
     if not (isinstance(mode, ast.Constant) and isinstance(mode.value, str) and set(mode.value) & set("wax+")):
         return False
     path = node.args[0]
     if isinstance(path, ast.Constant) and isinstance(path.value, str):
         return path.value.startswith("/") or ".." in path.value
-    return True                                 # a computed path: cannot tell, show it
+    return True  # a computed path: cannot tell, show it
 
 
 def scan_source(source: str, blocked: list[str]) -> list[tuple[int, str]]:
@@ -83,7 +128,9 @@ def scan_source(source: str, blocked: list[str]) -> list[tuple[int, str]]:
             if isinstance(node, ast.ImportFrom):
                 for a in node.names:
                     if a.name in blocked:
-                        found.append((line, f"imports colorlab's {a.name}, which the exercise asks you to write"))
+                        found.append(
+                            (line, f"imports colorlab's {a.name}, which the exercise asks you to write")
+                        )
         elif isinstance(node, ast.Constant) and isinstance(node.value, str) and "/proc" in node.value:
             found.append((line, "/proc"))
         if isinstance(node, ast.Call) and _writes_outside(node):
@@ -101,7 +148,7 @@ def scan_notebook(path: Path, blocked: list[str]) -> list[str]:
     for i, cell in enumerate(nb.cells):
         meta = cell.get("metadata", {}).get("nbgrader", {})
         if cell.cell_type != "code" or meta.get("locked"):
-            continue                            # locked cells are restored from the release
+            continue  # locked cells are restored from the release
         where = meta.get("grade_id") or cell.get("id") or f"#{i + 1}"
         for line, what in scan_source(cell.source, blocked):
             notes.append(f"{path.name} cell {where} line {line}: {what}")
