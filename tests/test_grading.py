@@ -207,3 +207,18 @@ def test_check_my_work_reports_each_visible_test(course, tmp_path):
     nbformat.write(student_copy(course, "ex4_control", CLASS["bob"]), stub)
     assert not any(r.passed for r in check_notebook(stub))
     assert json.loads(path.read_text())["cells"]          # the student's file is left as it was
+
+
+def test_check_my_work_passes_what_the_grader_accepts(course, tmp_path):
+    """The visible tests a student runs accept the correct solutions the grader accepts, in the
+    exercises whose checks changed with the grader (ex2's own input cell, ex3's two ways of
+    measuring a blob), so PASS at home means points. (ex4: the test above.)"""
+    from test_grading_mutations import EX3_CC, _submission
+
+    subs = [("ex2_morphology", None), ("ex3_contours", None), ("ex3_contours", EX3_CC)]
+    for i, (a, source) in enumerate(subs):
+        path = tmp_path / f"{i}" / f"{course.notebooks(a)[0]}.ipynb"
+        path.parent.mkdir()
+        nbformat.write(_submission(course, a, source), path)
+        failed = [(r.grade_id, r.message) for r in check_notebook(path) if not r.passed]
+        assert not failed, (a, failed)

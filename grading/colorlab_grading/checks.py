@@ -9,7 +9,6 @@ folder never hold them.
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from functools import lru_cache
@@ -19,7 +18,7 @@ import cv2
 import numpy as np
 
 import colorlab as cl
-from colorlab.classroom.answers import assert_mask, assert_number
+from colorlab.classroom.answers import assert_blob, assert_mask, assert_number
 
 
 @dataclass
@@ -167,57 +166,8 @@ EX2 = Book(
 # --- ex3: the largest blob ---------------------------------------------------------------------
 
 
-def _references(mask, only: str = ""):
-    """The largest region measured two accepted ways: its outer contour (contourArea, contour
-    moments) and its pixels (connected components). None when the method finds nothing."""
-    refs: list[tuple[float, float, float]] = []
-    contours = cv2.findContours(mask, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_SIMPLE)[-2]
-    if contours:
-        c = max(contours, key=cv2.contourArea)
-        m = cv2.moments(c)
-        if m["m00"] > 0:
-            refs.append((float(cv2.contourArea(c)), m["m10"] / m["m00"], m["m01"] / m["m00"]))
-    if only == "contour":
-        return refs
-    n, labels, stats, cents = cv2.connectedComponentsWithStats((mask > 0).astype(np.uint8), connectivity=8)
-    if n > 1:
-        i = 1 + int(np.argmax(stats[1:, cv2.CC_STAT_AREA]))
-        refs.append((float(stats[i, cv2.CC_STAT_AREA]), float(cents[i][0]), float(cents[i][1])))
-    return refs
-
-
 def _blob_judge(mask, min_area):
-    contour_ref = next(iter(_references(mask, "contour")), None)
-    pool = [r for r in _references(mask) if r[0] >= min_area]
-    none_ok = contour_ref is None or contour_ref[0] < min_area  # the lecture's answer is None
-
-    def judge(result):
-        if result is None:
-            if none_ok:
-                return
-            raise AssertionError("expected (area, cx, cy), got None")
-        if not isinstance(result, tuple) or len(result) != 3:
-            raise AssertionError(f"expected (area, cx, cy) or None, got {type(result).__name__}")
-        for v, nm in zip(result, ("area", "cx", "cy"), strict=True):
-            if (
-                isinstance(v, bool)
-                or not isinstance(v, (int, float, np.integer, np.floating))
-                or not math.isfinite(float(v))
-            ):
-                raise AssertionError(f"{nm}: expected a finite number, got {type(v).__name__}")
-        if not pool:
-            raise AssertionError(f"expected None (no region of at least {min_area} px), got {result!r}")
-        area, cx, cy = (float(v) for v in result)
-        for ra, rx, ry in pool:  # any accepted method: a line measured by its pixels included
-            if abs(area - ra) <= 0.08 * ra + 4 and abs(cx - rx) <= 1.5 and abs(cy - ry) <= 1.5:
-                return
-        ra, rx, ry = pool[0]
-        raise AssertionError(
-            f"expected about ({ra:.0f}, {rx:.1f}, {ry:.1f}) (area within 8 %, "
-            f"centroid within 1.5 px), got ({area:.1f}, {cx:.1f}, {cy:.1f})"
-        )
-
-    return judge
+    return lambda r: assert_blob(r, mask, min_area)
 
 
 def _blob_case(mask, min_area, hidden, label=""):
