@@ -6,10 +6,11 @@
     feedback ASSIGNMENT              HTML feedback without the hidden tests
     export [--to FILE]               grades as CSV
 
-Each student is graded by a separate nbgrader process, so one submission that hangs, crashes
-its kernel or floods its output cannot stop the batch or touch anyone else's grade. Student
-code runs in a bubblewrap sandbox that sees the Python environment, the colorlab library and
-the student's own folder: not exercises/, not the gradebook, not other submissions.
+Students are graded in `jobs` nbgrader processes, so one submission that hangs, crashes its
+kernel or floods its output cannot stop the batch or touch anyone else's grade. Student code
+runs in a sandbox (sandbox.py: an unprivileged user, its own PID and network namespaces, a
+read-only view of the system, limits); graded cells are judged in the grader's process
+(judge.py, checks.py), and a static scan (scan.py) says what a person should look at.
 """
 
 from __future__ import annotations
@@ -193,10 +194,7 @@ def _inspect(course: Course, assignment: str, student: str, notebooks: list[str]
         if not auto.exists():
             continue
         text = auto.read_text()
-        if "CellTimeoutError" in text or "No reply from kernel before timeout" in text:
-            notes.append(f"{name}: a cell ran past the time limit (interrupted)")
-        if "DeadKernelError" in text or "Kernel died" in text:
-            notes.append(f"{name}: the kernel died")
+        # time limits, dead kernels, strays and memory: the judge's own notes (judge.py)
         if "Output truncated" in text:
             notes.append(f"{name}: output was truncated")
     return notes
