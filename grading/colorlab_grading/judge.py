@@ -33,6 +33,7 @@ from nbclient.client import NotebookClient
 from nbclient.exceptions import CellTimeoutError, DeadKernelError
 from nbformat import NotebookNode
 from nbgrader.preprocessors import Execute
+from traitlets import Integer
 
 from . import checks, probe, sandbox
 
@@ -76,6 +77,11 @@ def _is_graded(cell) -> bool:
 
 class JudgedExecute(Execute):
     """Execute the student's cells in the kernel; judge the graded cells in this process."""
+
+    # After an interrupt the kernel must still report the KeyboardInterrupt on IOPub; nbclient
+    # gives it 4 s, which a kernel on a loaded machine can miss (the cell would then count as
+    # "did not stop when interrupted"). 30 s keeps the rule the same idle or busy.
+    iopub_timeout = Integer(30).tag(config=True)
 
     def preprocess(self, nb, resources=None, km=None):
         info = (resources or {}).get("nbgrader", {})
@@ -139,10 +145,14 @@ class JudgedExecute(Execute):
         except CellTimeoutError:
             why = f"cell {gid} ran past the time limit and the kernel did not stop when interrupted"
             self.notes.append(why)
+            if _is_graded(cell):                # never full points for a cell that did not finish
+                cell.outputs = [_output_error(f"not graded: {why}")]
             return why
         except DeadKernelError:
             why = f"the kernel died in cell {gid} (an exit, a crash, or a limit)"
             self.notes.append(why)
+            if _is_graded(cell):
+                cell.outputs = [_output_error(f"not graded: {why}")]
             return why
         finally:
             self._stop_strays(gid)
