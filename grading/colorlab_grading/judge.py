@@ -33,7 +33,6 @@ from nbclient.client import NotebookClient
 from nbclient.exceptions import CellTimeoutError, DeadKernelError
 from nbformat import NotebookNode
 from nbgrader.preprocessors import Execute
-from traitlets import Integer
 
 from . import checks, probe, sandbox
 
@@ -78,10 +77,6 @@ def _is_graded(cell) -> bool:
 class JudgedExecute(Execute):
     """Execute the student's cells in the kernel; judge the graded cells in this process."""
 
-    # After an interrupt the kernel must still report the KeyboardInterrupt on IOPub; nbclient
-    # gives it 4 s, which a kernel on a loaded machine can miss (the cell would then count as
-    # "did not stop when interrupted"). 30 s keeps the rule the same idle or busy.
-    iopub_timeout = Integer(30).tag(config=True)
 
     def preprocess(self, nb, resources=None, km=None):
         info = (resources or {}).get("nbgrader", {})
