@@ -1,14 +1,48 @@
-"""Pictures of simulator runs and sweeps. Imports matplotlib only when called."""
+"""Pictures of simulator runs and sweeps. Imports matplotlib only when called.
+
+Labels go through `lang.label`, so a Korean notebook's pictures speak Korean with the same code;
+the Nanum font that koreanize-matplotlib ships is registered as a fallback for Hangul.
+"""
 
 from __future__ import annotations
 
+import importlib.util
 import math
+import sys
 from collections.abc import Mapping, Sequence
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from ..world.sim import SimResult
+from .lang import label as _
+
+_FONT_READY = False
+
+
+def korean_font() -> str | None:
+    """Register the Nanum font shipped by koreanize-matplotlib (without importing that package,
+    which imports distutils) as matplotlib's fallback for Hangul; its family name, or None."""
+    global _FONT_READY
+    spec = importlib.util.find_spec("koreanize_matplotlib")
+    if spec is None or not spec.submodule_search_locations:
+        return None
+    ttf = Path(list(spec.submodule_search_locations)[0]) / "fonts" / "NanumGothic.ttf"
+    if not ttf.is_file():
+        return None
+    if not _FONT_READY:
+        import matplotlib
+        from matplotlib import font_manager
+
+        font_manager.fontManager.addfont(str(ttf))
+        family = list(matplotlib.rcParams["font.sans-serif"])
+        if "NanumGothic" not in family:
+            matplotlib.rcParams["font.sans-serif"] = ["DejaVu Sans", "NanumGothic", *family]
+        matplotlib.rcParams["font.family"] = ["sans-serif"]
+        matplotlib.rcParams["axes.unicode_minus"] = False    # Nanum has no U+2212 minus
+        _FONT_READY = True
+    return "NanumGothic"
 
 __all__ = [
     "animate", "animation_html", "plot_path", "plot_signals", "plot_sweep", "show_images",
@@ -20,7 +54,12 @@ def _plt():
     # headless (tests, CI) matplotlib falls back to Agg by itself; in JupyterLab it draws inline
     import matplotlib.pyplot as plt
 
+    korean_font()
     return plt
+
+
+if "matplotlib" in sys.modules:      # a lesson imported pyplot first: its own plots get Hangul too
+    korean_font()
 
 
 def plot_path(result: SimResult, ax=None):
@@ -30,7 +69,7 @@ def plot_path(result: SimResult, ax=None):
         _, ax = plt.subplots(figsize=(5, 5))
     p = result.path
     # forward (x) points up the page and left (+y) to the left: plot (y, x) on an inverted x axis
-    ax.plot(p[:, 2], p[:, 1], "-", color="0.3", label="robot path")
+    ax.plot(p[:, 2], p[:, 1], "-", color="0.3", label=_("robot path"))
     step = max(1, int(len(p) / max(1.0, p[-1, 0])))
     for _t, x, y, th in p[::step]:
         ax.arrow(y, x, 0.05 * math.sin(th), 0.05 * math.cos(th), head_width=0.02, color="0.5")
@@ -39,13 +78,14 @@ def plot_path(result: SimResult, ax=None):
     if len(targets):
         ax.plot(targets[:, 1], targets[:, 0], ":", color=color)
         ax.add_patch(_circle(plt, targets[-1][1], targets[-1][0], result.scenario.radius_m, color))
-    ax.plot(p[-1, 2], p[-1, 1], "s", color="k", label="end")
-    ax.set_xlabel("y (m, left is +)")
-    ax.set_ylabel("x (m, forward)")
+    ax.plot(p[-1, 2], p[-1, 1], "s", color="k", label=_("end"))
+    ax.set_xlabel(_("y (m, left is +)"))
+    ax.set_ylabel(_("x (m, forward)"))
     ax.invert_xaxis()                       # so left of the robot is left on the page
     ax.set_aspect("equal", adjustable="datalim")
     m = result.metrics
-    ax.set_title(f"stopped {m.stopped}, collided {m.collided}, final {m.final_distance_m:.2f} m")
+    ax.set_title(f"{_('stopped')} {m.stopped}, {_('collided')} {m.collided}, "
+                 f"{_('final')} {m.final_distance_m:.2f} m")
     ax.legend(loc="lower right", fontsize="small")
     return ax
 
@@ -64,20 +104,20 @@ def plot_signals(result: SimResult, axes=None):
     err = np.array([np.nan if f.error_x is None else f.error_x for f in frames], float)
     tol = result.config.image_center_tolerance
     axes[0].plot(t, err, ".", ms=3)
-    axes[0].axhspan(-tol, tol, color="0.9", label="deadband")
-    axes[0].set_ylabel("error_x (px)")
+    axes[0].axhspan(-tol, tol, color="0.9", label=_("deadband"))
+    axes[0].set_ylabel(_("error_x (px)"))
     axes[0].legend(loc="upper right", fontsize="small")
-    axes[1].plot(t, [f.command.angular_z for f in frames], label="angular.z commanded")
-    axes[1].plot(t, [f.velocity[1] for f in frames], "--", label="actual")
-    axes[1].plot(t, [f.command.linear_x for f in frames], label="linear.x commanded")
-    axes[1].plot(t, [f.velocity[0] for f in frames], "--", label="actual")
-    axes[1].set_ylabel("command")
+    axes[1].plot(t, [f.command.angular_z for f in frames], label=_("angular.z commanded"))
+    axes[1].plot(t, [f.velocity[1] for f in frames], "--", label=_("actual"))
+    axes[1].plot(t, [f.command.linear_x for f in frames], label=_("linear.x commanded"))
+    axes[1].plot(t, [f.velocity[0] for f in frames], "--", label=_("actual"))
+    axes[1].set_ylabel(_("command"))
     axes[1].legend(loc="upper right", fontsize="x-small", ncol=2)
     axes[2].plot(t, [f.area for f in frames])
     axes[2].axhline(result.config.stop_area, color="r", ls=":", label="stop_area")
     axes[2].axhline(result.config.min_area, color="0.5", ls=":", label="min_area")
-    axes[2].set_ylabel("area (px)")
-    axes[2].set_xlabel("time (s)")
+    axes[2].set_ylabel(_("area (px)"))
+    axes[2].set_xlabel(_("time (s)"))
     axes[2].legend(loc="upper left", fontsize="small")
     return axes
 
@@ -113,11 +153,22 @@ def animate(result: SimResult, fps: float = 10.0):
     p = result.path
     ax_top.plot(p[:, 2], p[:, 1], color="0.8")
     dot, = ax_top.plot([], [], "o", color="k")
-    tgt, = ax_top.plot([], [], "o", color=result.scenario.target_color, ms=8)
-    ax_top.invert_xaxis()
+    tgt, = ax_top.plot([], [], "o", color=result.scenario.target_color, ms=10, label=_("ball"))
+    # the ball's whole track sets the limits too: set_data on an empty line does not rescale
+    track = np.array([f.target_xy for f in frames if not math.isnan(f.target_xy[0])])
+    if len(track):
+        ax_top.plot(track[:, 1], track[:, 0], ":", color=result.scenario.target_color, alpha=0.6)
+        ys = np.concatenate([p[:, 2], track[:, 1]])
+        xs = np.concatenate([p[:, 1], track[:, 0]])
+        pad = 0.15
+        ax_top.set_xlim(ys.max() + pad, ys.min() - pad)      # inverted: left of the robot on the left
+        ax_top.set_ylim(xs.min() - pad, xs.max() + pad)
+    else:
+        ax_top.invert_xaxis()
+    ax_top.legend(loc="lower right", fontsize="small")
     ax_top.set_aspect("equal", adjustable="datalim")
-    ax_top.set_xlabel("y (m)")
-    ax_top.set_ylabel("x (m)")
+    ax_top.set_xlabel(_("y (m)"))
+    ax_top.set_ylabel(_("x (m)"))
     title = ax_cam.set_title("")
 
     def update(i):
@@ -146,8 +197,8 @@ def plot_sweep(rows: Sequence[Mapping[str, Any]], x: str, y: str = "final_distan
     xs = [r[x] for r in rows]
     ys = [np.nan if r[y] is None else float(r[y]) for r in rows]
     ax.plot(xs, ys, "o-")
-    ax.set_xlabel(x)
-    ax.set_ylabel(y)
+    ax.set_xlabel(_(x))
+    ax.set_ylabel(_(y))
     ax.grid(True, alpha=0.3)
     return ax
 
@@ -169,6 +220,6 @@ def show_images(*images: np.ndarray, titles: Sequence[str] = (), width: float = 
         else:
             ax.imshow(img[:, :, ::-1])           # OpenCV is BGR, matplotlib wants RGB
         if i < len(titles):
-            ax.set_title(titles[i], fontsize=10)
+            ax.set_title(_(titles[i]), fontsize=10)
     fig.tight_layout()
     return fig

@@ -17,6 +17,7 @@ from ..blobs import Blob, clean_mask, largest_blob
 from ..calibrate import range_from_roi
 from ..color import HUE_MAX, PRESETS, HSVRange, color_mask, to_hsv
 from ..config import FollowerConfig
+from .lang import say
 
 __all__ = [
     "calibration_views", "Calibrator", "DISPLAY_WIDTH", "draw_blob", "HSVTuner", "hue_strip",
@@ -41,15 +42,47 @@ def _small(img: np.ndarray, width: int = DISPLAY_WIDTH) -> np.ndarray:
     return cv2.resize(img, (width, round(h * width / w)), interpolation=cv2.INTER_AREA)
 
 
-def draw_blob(bgr: np.ndarray, blob: Blob | None) -> np.ndarray:
-    """The frame with the chosen blob's contour, box and centroid drawn on it."""
+def draw_blob(bgr: np.ndarray, blob: Blob | None, bbox_centre: bool = False) -> np.ndarray:
+    """The frame with the chosen blob's contour, box and centroid (red dot) drawn on it; with
+    bbox_centre, the box's centre as a green cross too."""
     out = bgr.copy()
     if blob is not None:
         x, y, w, h = blob.bbox
         cv2.drawContours(out, [blob.contour], -1, (255, 0, 255), 2)
         cv2.rectangle(out, (x, y), (x + w, y + h), (0, 255, 0), 2)
-        cv2.circle(out, (blob.cx, blob.cy), 6, (0, 0, 255), -1)
+        if bbox_centre:
+            cv2.drawMarker(out, (round(x + w / 2), round(y + h / 2)), (0, 255, 0), cv2.MARKER_CROSS, 14, 2)
+        cv2.circle(out, (blob.cx, blob.cy), 4 if bbox_centre else 6, (0, 0, 255), -1)
     return out
+
+
+def zoom(img: np.ndarray, box: tuple[int, int, int, int], scale: int = 3, margin: int = 12) -> np.ndarray:
+    """The part of img around box, enlarged with nearest-neighbour pixels (they stay visible)."""
+    x, y, w, h = box
+    y0, x0 = max(0, y - margin), max(0, x - margin)
+    crop = img[y0:y + h + margin, x0:x + w + margin]
+    return cv2.resize(crop, None, fx=scale, fy=scale, interpolation=cv2.INTER_NEAREST)
+
+
+def pixel_readout(bgr: np.ndarray, x: int, y: int, rng: HSVRange | None = None, lang: str | None = None) -> str:
+    """What a click on pixel (x, y) tells: its B, G, R and its H, S, V, and whether rng keeps it."""
+    h, w = bgr.shape[:2]
+    if not (0 <= x < w and 0 <= y < h):
+        return say(f"({x}, {y}) is outside the {w}x{h} image", f"({x}, {y})는 {w}x{h} 이미지 밖입니다", lang)
+    b, g, r = (int(v) for v in bgr[y, x])
+    hh, ss, vv = (int(v) for v in to_hsv(bgr[y:y + 1, x:x + 1])[0, 0])
+    text = f"(x={x}, y={y}): BGR ({b}, {g}, {r}) &rarr; HSV ({hh}, {ss}, {vv})"
+    if rng is not None:
+        inside = rng.contains(hh, ss, vv)
+        text += say(" - inside the range" if inside else " - outside the range",
+                    " - 범위 안 (마스크에 흰색)" if inside else " - 범위 밖 (마스크에 검은색)", lang)
+    return text
+
+
+def mask_note(mask: np.ndarray) -> str:
+    """The mask's size in pixels and as a share of the frame (one decimal: 2,772 px is 0.9 %)."""
+    n = int(np.count_nonzero(mask))
+    return f"{n:,} px ({100 * n / mask.size:.1f} %)"
 
 
 def tuner_views(bgr: np.ndarray, rng: HSVRange, min_area: float = 800,
@@ -90,8 +123,13 @@ def params_for(rng: HSVRange, base: FollowerConfig | None = None) -> FollowerCon
                                               custom_hsv_upper=rng.upper)
 
 
-def write_params(rng: HSVRange, path: str | Path, base: FollowerConfig | None = None) -> Path:
+def write_params(rng: HSVRange | None, path: str | Path, base: FollowerConfig | None = None) -> Path:
     """Write a params.yaml the node accepts: `ros2 run ... --ros-args --params-file PATH`."""
+    if not isinstance(rng, HSVRange):
+        raise ValueError(say("no HSV range to write: the calibrator's box is not on the object "
+                             "(its note says why); move the box onto the object and run this cell again",
+                             "저장할 HSV 범위가 없습니다: 보정기의 상자가 물체 위에 있지 않습니다(안내 문구에 "
+                             "이유가 있습니다). 상자를 물체 위로 옮긴 뒤 이 셀을 다시 실행하십시오"))
     p = Path(path)
     p.write_text("# Written by the colorlab calibrator. Hue is OpenCV's 0-179.\n"
                  + params_for(rng, base).to_params_yaml())
@@ -160,6 +198,18 @@ class HSVTuner:
         self.copy_button = w.Button(description="copy as HSVRange", icon="copy")
         self.copy_text = w.Text(layout=w.Layout(width="420px"))
         self.copy_text.add_class("colorlab-range")
+        self.pixel = w.HTML(say("Click the picture to read a pixel's HSV.",
+                                "사진을 클릭하면 그 픽셀의 HSV 값을 읽을 수 있습니다."))
+        self.pixel.add_class("colorlab-pixel")
+        self._shown_scale = 1.0
+        self._events = None
+        try:                                  # clicks need ipyevents (the lab extra has it)
+            from ipyevents import Event
+
+            self._events = Event(source=self.frame_view, watched_events=["click"])
+            self._events.on_dom_event(self._clicked)
+        except ImportError:  # pragma: no cover - depends on the environment
+            pass
         for s in self.sliders:
             s.observe(lambda _: self.update(), names="value")
         self.choice.observe(lambda _: self.update(), names="value")
@@ -179,15 +229,41 @@ class HSVTuner:
         img = self.images[self.choice.value]
         mask, shown, blob = tuner_views(img, rng, self.min_area)
         self.last_blob = blob
-        self.frame_view.value = _encode(_small(shown))
+        small = _small(shown)
+        self._shown_scale = img.shape[1] / small.shape[1]
+        self.frame_view.value = _encode(small)
         self.mask_view.value = _encode(_small(mask), "png")
         self.strip.value = _encode(hue_strip(rng), "png")
-        wrap = ("<b>wraps through 0</b>: hue &ge; {0} or &le; {1}" if rng.wraps
-                else "hue {0} to {1}").format(rng.lower[0], rng.upper[0])
-        found = (f"blob area {blob.area:.0f} px, centroid ({blob.cx}, {blob.cy})" if blob
-                 else f"no blob of at least min_area={self.min_area:.0f} px")
-        self.note.value = (f"OpenCV hue is 0-179. {wrap}. Mask: {int((mask > 0).mean() * 100)}% "
-                           f"of the frame. {found}.")
+        lo, hi = rng.lower[0], rng.upper[0]
+        wrap = say(f"<b>wraps through 0</b>: hue &ge; {lo} or &le; {hi}" if rng.wraps else f"hue {lo} to {hi}",
+                   f"<b>0을 지나 한 바퀴 돕니다 (wraps through 0)</b>: 색상 &ge; {lo} 또는 &le; {hi}"
+                   if rng.wraps else f"색상 {lo}~{hi}")
+        area = mask_note(mask)
+        found = (say(f"blob area {blob.area:,.0f} px, centroid ({blob.cx}, {blob.cy})",
+                     f"가장 큰 영역의 면적 {blob.area:,.0f} px, 중심점 ({blob.cx}, {blob.cy})") if blob
+                 else say(f"no blob of at least min_area={self.min_area:.0f} px",
+                          f"min_area={self.min_area:.0f} px 이상인 영역이 없습니다"))
+        flood = np.count_nonzero(mask) > 0.25 * mask.size
+        warn = say(" <b>More than a quarter of the frame is white: the floor or the wall has joined the "
+                   "mask; narrow the range.</b>",
+                   " <b>화면의 4분의 1 이상이 흰색입니다: 바닥이나 벽이 마스크에 들어왔으니 범위를 좁히십시오.</b>"
+                   ) if flood else ""
+        self.note.value = say(f"OpenCV hue is 0-179. {wrap}. Mask (after noise removal): {area} of the frame. "
+                              f"{found}.{warn}",
+                              f"OpenCV의 색상(H)은 0-179입니다. {wrap}. 마스크(노이즈 제거 후): 화면의 {area}. "
+                              f"{found}.{warn}")
+
+    def read_pixel(self, x: int, y: int) -> str:
+        """Show (and return) the HSV of pixel (x, y) of the full-size current image."""
+        self.pixel.value = pixel_readout(self.images[self.choice.value], x, y, self.range)
+        return self.pixel.value
+
+    def _clicked(self, event: dict) -> None:
+        # ipyevents gives dataX/dataY in the shown picture's pixels; the picture is shrunk to 320
+        x, y = event.get("dataX"), event.get("dataY")
+        if x is None or y is None:
+            return
+        self.read_pixel(int(x * self._shown_scale), int(y * self._shown_scale))
 
     def _copy(self) -> None:
         r = self.range
@@ -220,7 +296,7 @@ class HSVTuner:
         return w.VBox([
             w.HBox([self.choice, self.preset, self.upload]),
             *self.sliders[:2], self.strip, *self.sliders[2:], self.note,
-            w.HBox([self.frame_view, self.mask_view]),
+            w.HBox([self.frame_view, self.mask_view]), self.pixel,
             w.HBox([self.copy_button, self.copy_text]),
         ])
 
@@ -265,8 +341,15 @@ class Calibrator:
         try:
             rng, shown, masks = calibration_views(self.image, self.box, self.others)
         except ValueError as exc:
+            # keep the picture honest: draw the box where it now is (red), blank the preview
             self.range = None
-            self.note.value = f"<b>cannot calibrate:</b> {exc}"
+            x, y, bw, bh = self.box
+            shown = self.image.copy()
+            cv2.rectangle(shown, (x, y), (x + bw, y + bh), (0, 0, 255), 2)
+            self.frame_view.value = _encode(_small(shown))
+            self.mask_view.value = _encode(_small(np.zeros(self.image.shape[:2], np.uint8)), "png")
+            self.note.value = say(f"<b>cannot calibrate:</b> {exc}. Move the box onto the object.",
+                                  f"<b>보정할 수 없습니다:</b> {exc}. 상자를 물체 위로 옮기십시오.")
             return
         self.range = rng
         self.frame_view.value = _encode(_small(shown))
