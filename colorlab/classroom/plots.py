@@ -16,7 +16,7 @@ from typing import Any
 import numpy as np
 
 from ..world.sim import SimResult
-from .lang import label as _
+from .lang import label as _tr
 
 _FONT_READY = False
 
@@ -69,7 +69,7 @@ def plot_path(result: SimResult, ax=None):
         _, ax = plt.subplots(figsize=(5, 5))
     p = result.path
     # forward (x) points up the page and left (+y) to the left: plot (y, x) on an inverted x axis
-    ax.plot(p[:, 2], p[:, 1], "-", color="0.3", label=_("robot path"))
+    ax.plot(p[:, 2], p[:, 1], "-", color="0.3", label=_tr("robot path"))
     step = max(1, int(len(p) / max(1.0, p[-1, 0])))
     for _t, x, y, th in p[::step]:
         ax.arrow(y, x, 0.05 * math.sin(th), 0.05 * math.cos(th), head_width=0.02, color="0.5")
@@ -78,14 +78,14 @@ def plot_path(result: SimResult, ax=None):
     if len(targets):
         ax.plot(targets[:, 1], targets[:, 0], ":", color=color)
         ax.add_patch(_circle(plt, targets[-1][1], targets[-1][0], result.scenario.radius_m, color))
-    ax.plot(p[-1, 2], p[-1, 1], "s", color="k", label=_("end"))
-    ax.set_xlabel(_("y (m, left is +)"))
-    ax.set_ylabel(_("x (m, forward)"))
+    ax.plot(p[-1, 2], p[-1, 1], "s", color="k", label=_tr("end"))
+    ax.set_xlabel(_tr("y (m, left is +)"))
+    ax.set_ylabel(_tr("x (m, forward)"))
     ax.invert_xaxis()                       # so left of the robot is left on the page
     ax.set_aspect("equal", adjustable="datalim")
     m = result.metrics
-    ax.set_title(f"{_('stopped')} {m.stopped}, {_('collided')} {m.collided}, "
-                 f"{_('final')} {m.final_distance_m:.2f} m")
+    ax.set_title(f"{_tr('stopped')} {m.stopped}, {_tr('collided')} {m.collided}, "
+                 f"{_tr('final')} {m.final_distance_m:.2f} m")
     ax.legend(loc="lower right", fontsize="small")
     return ax
 
@@ -104,20 +104,20 @@ def plot_signals(result: SimResult, axes=None):
     err = np.array([np.nan if f.error_x is None else f.error_x for f in frames], float)
     tol = result.config.image_center_tolerance
     axes[0].plot(t, err, ".", ms=3)
-    axes[0].axhspan(-tol, tol, color="0.9", label=_("deadband"))
-    axes[0].set_ylabel(_("error_x (px)"))
+    axes[0].axhspan(-tol, tol, color="0.9", label=_tr("deadband"))
+    axes[0].set_ylabel(_tr("error_x (px)"))
     axes[0].legend(loc="upper right", fontsize="small")
-    axes[1].plot(t, [f.command.angular_z for f in frames], label=_("angular.z commanded"))
-    axes[1].plot(t, [f.velocity[1] for f in frames], "--", label=_("actual"))
-    axes[1].plot(t, [f.command.linear_x for f in frames], label=_("linear.x commanded"))
-    axes[1].plot(t, [f.velocity[0] for f in frames], "--", label=_("actual"))
-    axes[1].set_ylabel(_("command"))
+    axes[1].plot(t, [f.command.angular_z for f in frames], label=_tr("angular.z commanded"))
+    axes[1].plot(t, [f.velocity[1] for f in frames], "--", label=_tr("actual"))
+    axes[1].plot(t, [f.command.linear_x for f in frames], label=_tr("linear.x commanded"))
+    axes[1].plot(t, [f.velocity[0] for f in frames], "--", label=_tr("actual"))
+    axes[1].set_ylabel(_tr("command"))
     axes[1].legend(loc="upper right", fontsize="x-small", ncol=2)
     axes[2].plot(t, [f.area for f in frames])
     axes[2].axhline(result.config.stop_area, color="r", ls=":", label="stop_area")
     axes[2].axhline(result.config.min_area, color="0.5", ls=":", label="min_area")
-    axes[2].set_ylabel(_("area (px)"))
-    axes[2].set_xlabel(_("time (s)"))
+    axes[2].set_ylabel(_tr("area (px)"))
+    axes[2].set_xlabel(_tr("time (s)"))
     axes[2].legend(loc="upper left", fontsize="small")
     return axes
 
@@ -153,7 +153,7 @@ def animate(result: SimResult, fps: float = 10.0):
     p = result.path
     ax_top.plot(p[:, 2], p[:, 1], color="0.8")
     dot, = ax_top.plot([], [], "o", color="k")
-    tgt, = ax_top.plot([], [], "o", color=result.scenario.target_color, ms=10, label=_("ball"))
+    tgt, = ax_top.plot([], [], "o", color=result.scenario.target_color, ms=10, label=_tr("ball"))
     # the ball's whole track sets the limits too: set_data on an empty line does not rescale
     track = np.array([f.target_xy for f in frames if not math.isnan(f.target_xy[0])])
     if len(track):
@@ -163,12 +163,13 @@ def animate(result: SimResult, fps: float = 10.0):
         pad = 0.15
         ax_top.set_xlim(ys.max() + pad, ys.min() - pad)      # inverted: left of the robot on the left
         ax_top.set_ylim(xs.min() - pad, xs.max() + pad)
+        ax_top.set_aspect("equal", adjustable="box")        # keep these limits (datalim would warn)
     else:
         ax_top.invert_xaxis()
+        ax_top.set_aspect("equal", adjustable="datalim")
     ax_top.legend(loc="lower right", fontsize="small")
-    ax_top.set_aspect("equal", adjustable="datalim")
-    ax_top.set_xlabel(_("y (m)"))
-    ax_top.set_ylabel(_("x (m)"))
+    ax_top.set_xlabel(_tr("y (m)"))
+    ax_top.set_ylabel(_tr("x (m)"))
     title = ax_cam.set_title("")
 
     def update(i):
@@ -197,8 +198,8 @@ def plot_sweep(rows: Sequence[Mapping[str, Any]], x: str, y: str = "final_distan
     xs = [r[x] for r in rows]
     ys = [np.nan if r[y] is None else float(r[y]) for r in rows]
     ax.plot(xs, ys, "o-")
-    ax.set_xlabel(_(x))
-    ax.set_ylabel(_(y))
+    ax.set_xlabel(_tr(x))
+    ax.set_ylabel(_tr(y))
     ax.grid(True, alpha=0.3)
     return ax
 
@@ -220,6 +221,36 @@ def show_images(*images: np.ndarray, titles: Sequence[str] = (), width: float = 
         else:
             ax.imshow(img[:, :, ::-1])           # OpenCV is BGR, matplotlib wants RGB
         if i < len(titles):
-            ax.set_title(_(titles[i]), fontsize=10)
+            ax.set_title(_tr(titles[i]), fontsize=10)
     fig.tight_layout()
     return fig
+
+
+_METRIC_WORDS = {
+    "stopped": ("stopped", "정지"), "collided": ("collided", "충돌"),
+    "final_distance_m": ("final distance", "최종 거리"), "min_distance_m": ("closest", "최소 거리"),
+    "time_to_center_s": ("centred after", "중앙 정렬까지"), "oscillations": ("oscillations", "흔들림 횟수"),
+    "time_to_arrive_s": ("arrived after", "도착까지"), "duration_s": ("run length", "실행 시간"),
+}
+
+
+def format_metrics(metrics: Any, lang: str | None = None) -> str:
+    """A run's metrics on one line, two decimals, units and words in the notebook's language."""
+    from .lang import current
+
+    ko = (lang or current()) == "ko"
+    values = metrics.as_dict() if hasattr(metrics, "as_dict") else dict(metrics)
+    parts = []
+    for key, value in values.items():
+        words = _METRIC_WORDS.get(key, (key, key))[1 if ko else 0]
+        if isinstance(value, bool):
+            shown = ("예" if value else "아니오") if ko else ("yes" if value else "no")
+        elif value is None:
+            shown = "-"
+        elif isinstance(value, float):
+            unit = " m" if key.endswith("_m") else " s" if key.endswith("_s") else ""
+            shown = f"{value:.2f}{unit}"
+        else:
+            shown = str(value)
+        parts.append(f"{words} {shown}")
+    return ", ".join(parts)
