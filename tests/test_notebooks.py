@@ -1,25 +1,51 @@
-"""Every lesson runs top to bottom headless, and the notebooks are committed without outputs."""
+"""The lessons, in both languages: one source, committed without outputs, run headless, and the
+claims their text makes about their pictures hold."""
 
 import json
+import re
 import shutil
+import subprocess
+import sys
 import time
 from pathlib import Path
 
+import cv2
 import nbformat
+import numpy as np
 import pytest
 from nbclient import NotebookClient
 
+import colorlab as cl
+from colorlab.tools import i18n
+
 ROOT = Path(__file__).resolve().parents[1]
 NOTEBOOKS = sorted((ROOT / "notebooks").glob("*.ipynb"))
+KOREAN = sorted((ROOT / "notebooks" / "ko").glob("*.ipynb"))
+ALL = NOTEBOOKS + KOREAN
 TIMINGS: dict[str, float] = {}
+CELL_TIMES: dict[str, list[float]] = {}
 
 
-def test_the_lessons_are_all_there():
-    names = [p.stem[:2] for p in NOTEBOOKS]
-    assert names == [f"{i:02d}" for i in range(9)]
+def _id(p: Path) -> str:
+    return ("ko/" if p.parent.name == "ko" else "") + p.stem
 
 
-@pytest.mark.parametrize("path", NOTEBOOKS, ids=lambda p: p.stem)
+def _md(path: Path) -> list[str]:
+    return [i18n.source_of(c) for c in i18n.read_nb(path)["cells"] if c["cell_type"] == "markdown"]
+
+
+def _code(path: Path) -> list[str]:
+    return [i18n.source_of(c) for c in i18n.read_nb(path)["cells"] if c["cell_type"] == "code"]
+
+
+# --- one source, two languages ---------------------------------------------------------------
+
+def test_the_lessons_are_all_there_in_both_languages():
+    assert [p.stem[:2] for p in NOTEBOOKS] == [f"{i:02d}" for i in range(9)]
+    assert [p.name for p in KOREAN] == [p.name for p in NOTEBOOKS]
+
+
+@pytest.mark.parametrize("path", ALL, ids=_id)
 def test_committed_without_outputs(path):
     nb = json.loads(path.read_text())
     for cell in nb["cells"]:
@@ -27,31 +53,284 @@ def test_committed_without_outputs(path):
             assert cell["outputs"] == [] and cell["execution_count"] is None, path.name
 
 
-@pytest.mark.parametrize("path", NOTEBOOKS, ids=lambda p: p.stem)
+@pytest.mark.parametrize("path", NOTEBOOKS, ids=_id)
+def test_korean_lesson_has_the_same_code_cells(path):
+    en, ko = i18n.read_nb(path), i18n.read_nb(path.parent / "ko" / path.name)
+    assert [c["cell_type"] for c in en["cells"]] == [c["cell_type"] for c in ko["cells"]]
+    for a, b in zip(en["cells"], ko["cells"], strict=True):
+        if a["cell_type"] == "code":
+            assert i18n.source_of(a) == i18n.source_of(b), f"{path.name}: a code cell differs between languages"
+
+
+def test_every_english_text_has_its_current_translation():
+    problems = i18n.all_problems("ko")
+    assert not problems, "\n".join(p.line() for p in problems) + "\n(python -m colorlab.tools.i18n todo)"
+
+
+@pytest.mark.parametrize("path", NOTEBOOKS, ids=_id)
+def test_korean_lessons_are_generated_not_hand_edited(path):
+    cat = i18n.I18N / "ko" / "lessons" / f"{path.stem}.md"
+    expected = i18n.translate(i18n.read_nb(path), i18n.load_catalog(cat), "ko", path.name)
+    committed = i18n.read_nb(path.parent / "ko" / path.name)
+    assert committed == expected, "notebooks/ko is stale: python -m colorlab.tools.i18n build"
+
+
+def test_an_english_edit_without_its_translation_is_caught():
+    nb = i18n.read_nb(NOTEBOOKS[3])
+    cat = i18n.load_catalog(i18n.I18N / "ko" / "lessons" / f"{NOTEBOOKS[3].stem}.md")
+    first_md = next(c for c in nb["cells"] if c["cell_type"] == "markdown")
+    first_md["source"] = i18n.source_of(first_md) + " (edited)"
+    found = i18n.problems(nb, cat, "03")
+    assert {p.kind for p in found} == {"missing", "stale"}
+    with pytest.raises(ValueError, match="no translation"):
+        i18n.translate(nb, cat, "ko")
+
+
+def test_exercise_code_changes_do_not_disturb_their_translation():
+    """Another hand may rewrite the exercises' test cells: only their markdown is translated."""
+    path = ROOT / "exercises" / "ex4_control" / "control.ipynb"
+    nb = i18n.read_nb(path)
+    cat = i18n.exercise_catalog("ko", "ex4_control", "control")
+    code = next(c for c in nb["cells"] if c["cell_type"] == "code")
+    code["source"] = i18n.source_of(code) + "\nx = 1"
+    assert i18n.problems(nb, cat, "ex4") == []
+    out = i18n.translate(nb, cat, "ko")
+    assert [c for c in out["cells"] if c["cell_type"] == "code"] == [c for c in nb["cells"] if c["cell_type"] == "code"]
+    assert "과제 4" in i18n.source_of(out["cells"][0])
+    assert out["cells"][0]["metadata"] == nb["cells"][0]["metadata"]     # nbgrader's grade ids kept
+
+
+@pytest.mark.parametrize("path", NOTEBOOKS, ids=_id)
+def test_each_lesson_names_its_section_asks_to_predict_and_points_at_an_exercise(path):
+    en, ko = _md(path), _md(path.parent / "ko" / path.name)
+    assert re.search(r"lecture's sections? \d", en[0]), "the first cell names the lecture section"
+    assert re.search(r"강의 \d+(~\d+)?절", ko[0])
+    assert any("**Predict, then run.**" in t for t in en)
+    assert any("**먼저 예측하고 실행해 보십시오.**" in t for t in ko)
+    assert re.search(r"`ex\d_\w+`", en[-1]) and re.search(r"`ex\d_\w+`", ko[-1])
+
+
+def test_korean_text_is_written_in_hapnida_style():
+    """Every Korean sentence ends as 합니다체 does (-니다, -니까, -십시오), not 해요체 or 한다체."""
+    bad = []
+    for path in KOREAN:
+        for text in _md(path):
+            prose = re.sub(r"```.*?```|`[^`]*`|\|.*\|", "", text, flags=re.S)
+            for sentence in re.findall(r"[가-힣][^.?!\n]*[가-힣][.?!]", prose):
+                if sentence[-2] in "요다" and not sentence.endswith(("니다.", "니다!")):
+                    bad.append(f"{path.name}: {sentence}")
+    assert not bad, bad[:5]
+
+
+@pytest.mark.parametrize("path", NOTEBOOKS, ids=_id)
+def test_every_try_it_has_a_cell_that_runs_its_suggestion(path):
+    cells = i18n.read_nb(path)["cells"]
+    tries = [i for i, c in enumerate(cells) if c["cell_type"] == "markdown" and "## Try it" in i18n.source_of(c)]
+    assert tries, "a lesson without a try-it"
+    for i in tries:
+        assert i + 1 < len(cells) and cells[i + 1]["cell_type"] == "code", "the try-it's calls belong in a cell"
+
+
+# --- headless, both languages ------------------------------------------------------------------
+
+@pytest.mark.parametrize("path", ALL, ids=_id)
 def test_notebook_runs_headless(path, tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)                      # files a lesson writes land here
     monkeypatch.delenv("MPLBACKEND", raising=False)  # the kernel's inline backend, as in JupyterLab
+    monkeypatch.delenv("COLORLAB_LANG", raising=False)
+    monkeypatch.setenv("JPY_SESSION_NAME", str(path))   # as JupyterLab tells a kernel its notebook
     nb = nbformat.read(path, as_version=4)
-    start = time.monotonic()
     client = NotebookClient(nb, timeout=240, kernel_name="python3",
                             resources={"metadata": {"path": str(tmp_path)}})
-    client.execute()
-    TIMINGS[path.stem] = time.monotonic() - start
+    start, times = time.monotonic(), []
+    with client.setup_kernel():
+        for i, cell in enumerate(nb.cells):
+            t = time.monotonic()
+            client.execute_cell(cell, i)
+            if cell.cell_type == "code":
+                times.append(time.monotonic() - t)
+    TIMINGS[_id(path)] = time.monotonic() - start
+    CELL_TIMES[_id(path)] = times
+    if "07" in path.stem:                       # a speed target: printed, not asserted (busy machines)
+        print(f"{_id(path)}: slowest cell {max(times):.1f} s; cells " + " ".join(f"{t:.1f}" for t in times))
     errors = [o for c in nb.cells for o in c.get("outputs", [])
               if o.get("output_type") == "error" or o.get("name") == "stderr"]
     assert not errors, errors[:1]
-    assert any(c.get("outputs") for c in nb.cells if c.cell_type == "code")
+    text = "".join(o.get("text", "") for c in nb.cells for o in c.get("outputs", []))
+    if "07" in path.stem:                       # the kit's own words follow the notebook's language
+        assert ("정지 예" in text) == (path.parent.name == "ko") and ("stopped yes" in text) != (path.parent.name == "ko")
+    pictures = [o for c in nb.cells for o in c.get("outputs", []) if "image/png" in o.get("data", {})]
     if "plt." in path.read_text() or "show_images(" in path.read_text():
-        pictures = [o for c in nb.cells for o in c.get("outputs", []) if "image/png" in o.get("data", {})]
         assert pictures, "a lesson with plots showed none"
 
 
-def test_whole_set_runs_in_under_five_minutes():
-    if len(TIMINGS) < len(NOTEBOOKS):
+def test_whole_set_runs_in_under_five_minutes_per_language():
+    if len(TIMINGS) < len(ALL):
         pytest.skip("runs after the notebooks (not all ran in this session)")
-    total = sum(TIMINGS.values())
-    print(f"notebooks: {total:.1f} s in all; " + ", ".join(f"{k} {v:.1f}s" for k, v in TIMINGS.items()))
-    assert total < 300
+    for lang, names in (("en", [_id(p) for p in NOTEBOOKS]), ("ko", [_id(p) for p in KOREAN])):
+        total = sum(TIMINGS[n] for n in names)
+        print(f"notebooks ({lang}): {total:.1f} s in all; " + ", ".join(f"{n} {TIMINGS[n]:.1f}s" for n in names))
+        assert total < 300
+
+
+# --- what the text says about the pictures -----------------------------------------------------
+
+def _sample(name):
+    from colorlab.world.data import load_samples
+
+    return next(s for s in load_samples() if s.name == name)
+
+
+def _regions(m):
+    return cv2.connectedComponents(m)[0] - 1
+
+
+def test_03_the_specks_sample_has_many_regions_that_cleaning_removes():
+    assert 's.name == "basic_orange"' in "".join(_code(NOTEBOOKS[3]))
+    s = _sample("basic_orange")
+    raw = cl.color_mask(cl.to_hsv(s.image), s.target_color)
+    k = np.ones((5, 5), np.uint8)
+    assert _regions(raw) > 100
+    assert _regions(cl.clean_mask(raw)) == 1
+    assert _regions(cv2.morphologyEx(raw, cv2.MORPH_OPEN, k)) == 1
+    assert _regions(cv2.dilate(raw, k)) > 10 and _regions(cv2.morphologyEx(raw, cv2.MORPH_CLOSE, k)) > 10
+
+
+def test_03_the_tiny_mask_as_digits():
+    tiny = np.zeros((7, 9), np.uint8); tiny[2:5, 2:6] = 255; tiny[1, 7] = 255
+    k3 = np.ones((3, 3), np.uint8)
+    eroded = cv2.erode(tiny, k3)
+    assert np.count_nonzero(tiny) == 13 and np.count_nonzero(eroded) == 2 and eroded[1, 7] == 0
+    restored = cv2.dilate(eroded, k3)
+    expected = tiny.copy(); expected[1, 7] = 0
+    assert np.array_equal(restored, expected)          # the blob comes back, the speck does not
+
+
+def test_04_the_occluded_ball_centroid_and_bbox_centre_differ_visibly():
+    from colorlab.world.scene import Obj, ball_scene, place, render
+
+    assert "place(0.5, 4.0)" in "".join(_code(NOTEBOOKS[4]))
+    bx, by = place(0.5, 4.0)
+    scene = ball_scene("red", 0.9, 0.0, radius=0.07).with_objects(Obj("cube", (110, 115, 120), bx, by, 0.05,
+                                                                      role="occluder"))
+    mask = cl.clean_mask(cl.color_mask(cl.to_hsv(render(scene).image), "red"))
+    c = cl.largest_contour(mask)
+    m = cv2.moments(c)
+    cx, cy = m["m10"] / m["m00"], m["m01"] / m["m00"]
+    x, y, w, h = cv2.boundingRect(c)
+    bcx, bcy = x + w / 2, y + h / 2
+    assert np.hypot(cx - bcx, cy - bcy) > 8                   # visible, and drawn zoomed 3x
+    assert cx > bcx + 3 and cy < bcy - 3                      # "up and to the right"
+    region = np.zeros_like(mask); cv2.drawContours(region, [c], -1, 255, -1)
+    pm = cv2.moments(region, binaryImage=True)
+    boundary = len(cv2.findContours(region, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)[-2][0])
+    assert pm["m00"] == cv2.countNonZero(region) > m["m00"]
+    assert abs((pm["m00"] - m["m00"]) - boundary / 2) < 0.1 * boundary    # about half the boundary
+    assert np.hypot(pm["m10"] / pm["m00"] - cx, pm["m01"] / pm["m00"] - cy) < 0.5
+
+
+def test_01_the_tuner_states_the_mask_share_and_the_floor_floods_past_hue_15():
+    from colorlab.classroom import widgets
+
+    tuner = widgets.HSVTuner({"basic_red": _sample("basic_red").image}, "red")
+    assert re.search(r"Mask \(after noise removal\): [\d,]+ px \(0\.9 %\)", tuner.note.value), tuner.note.value
+    orange = _sample("basic_orange").image
+    sizes = {}
+    for hi in (14, 15, 16, 17):
+        mask, _, blob = widgets.tuner_views(orange, cl.HSVRange((170, 100, 80), (hi, 255, 255)))
+        sizes[hi] = (np.count_nonzero(mask) / mask.size, blob.area if blob else 0)
+    assert sizes[14][1] == 0 and 1800 < sizes[15][1] < 3000 and sizes[15][0] < 0.05
+    assert sizes[16][0] > 0.5 and sizes[17][0] > 0.5
+    tuner.choice.value = "basic_red"
+    tuner.h_hi.value = 17
+    dim = _sample("light_dim_red")
+    x, y = (int(v) for v in dim.targets[0]["centroid"])
+    assert cl.to_hsv(dim.image)[y, x][2] < 80                  # "the ball's centre has V about 50"
+
+
+def test_01_clicking_a_pixel_reads_its_hsv():
+    from colorlab.classroom import widgets
+
+    img = _sample("basic_red").image
+    tuner = widgets.HSVTuner({"basic_red": img}, "red")
+    x, y = (int(v) for v in _sample("basic_red").targets[0]["centroid"])
+    h, s, v = (int(c) for c in cl.to_hsv(img)[y, x])
+    scale = tuner._shown_scale
+    tuner._clicked({"type": "click", "dataX": x / scale, "dataY": y / scale})   # as ipyevents reports it
+    assert f"HSV ({h}, {s}, {v})" in tuner.pixel.value and "inside the range" in tuner.pixel.value
+    assert "outside" in tuner.read_pixel(5, 5) and "outside the 640x480" in tuner.read_pixel(900, 5)
+    assert "범위 밖" in widgets.pixel_readout(img, 5, 5, tuner.range, lang="ko")
+
+
+def test_02_a_custom_range_goes_into_evaluate_and_the_columns_are_explained():
+    from colorlab.tools.evaluate import evaluate, summarize
+
+    low_v = cl.FollowerConfig(target_color="custom", custom_hsv_lower=(170, 100, 40),
+                              custom_hsv_upper=(10, 255, 255))
+    dim = [s for s in __import__("colorlab.world.data", fromlist=["x"]).load_samples(color="red", tags="dim")]
+    assert summarize(evaluate(dim, low_v), by="tag")[-1].hit_rate > summarize(evaluate(dim), by="tag")[-1].hit_rate
+    table = next(t for t in _md(NOTEBOOKS[2]) if "| `FP` |" in t)
+    for col in ("pos", "hit", "err px", "IoU", "neg", "FP"):
+        assert f"| `{col}` |" in table
+
+
+def test_02_the_command_line_evaluate_runs_as_the_lesson_calls_it():
+    run = subprocess.run([sys.executable, "-m", "colorlab.tools.cli", "evaluate", "--source", "real", "--misses"],
+                         capture_output=True, text=True, timeout=300)
+    assert run.returncode == 0 and "group" in run.stdout, run.stderr[-500:]
+
+
+def test_06_the_focal_length_ceiling_and_hysteresis_claims():
+    from colorlab.world.data import load_samples
+
+    assert round(320 / np.tan(np.radians(31.1))) == 530
+    series = load_samples(tags="distance-series")
+    k = np.median([s.targets[0]["area"] * s.annotation["distance_m"] ** 2 for s in series])
+    assert 4 * k / 0.1 ** 2 > 640 * 480 > 4 * k / 0.3 ** 2         # 10 cm refused, 30 cm fine
+    rng = np.random.default_rng(0)
+    areas = np.linspace(16500, 19500, 150) + rng.normal(0, 600, 150)
+
+    def switches(h):
+        arrived, out = False, []
+        for a in areas:
+            v = cl.drive(a, 18000, 0.08, hysteresis=h, arrived=arrived)
+            arrived = v == 0.0
+            out.append(v)
+        return np.count_nonzero(np.diff(out))
+
+    assert switches(0.0) > 20 and switches(0.1) == 1
+
+
+@pytest.mark.filterwarnings("ignore:Animation was deleted")
+def test_07_the_animation_map_shows_the_ball():
+    from colorlab.classroom import plots
+    from colorlab.world.sim import Scenario, simulate
+
+    r = simulate(cl.FollowerConfig(), Scenario("red", 1.0, 15.0), duration_s=3.0, keep_frames=10,
+                 render_scale=0.25, frame_rate_hz=15.0, stop_when_settled=False)
+    anim = plots.animate(r)
+    ax_top = anim._fig.axes[1]
+    bx, by = r.log[-1].target_xy
+    (x0, x1), (y0, y1) = ax_top.get_xlim(), ax_top.get_ylim()
+    assert min(x0, x1) < by < max(x0, x1) and min(y0, y1) < bx < max(y0, y1), "the ball is off the map"
+    assert "정지 예" in plots.format_metrics(r.metrics.__class__(**{**r.metrics.as_dict(), "stopped": True}), "ko")
+    assert re.fullmatch(r"[^0-9]*(\d+\.\d{2}|\d+|-)( [ms])?(, [^,]*)*", plots.format_metrics(r.metrics, "en"))
+
+
+def test_08_a_calibrator_box_that_misses_redraws_and_refuses_to_write(tmp_path):
+    from colorlab.classroom import widgets
+    from colorlab.world.data import load_samples
+
+    first = load_samples(tags="basic", color="green")[0]
+    cal = widgets.Calibrator(first.image, [first.image], box=tuple(first.targets[0]["bbox"]))
+    good_frame = cal.frame_view.value
+    cal.y.value = 400                                       # onto the grey wall
+    assert cal.range is None and "cannot calibrate" in cal.note.value
+    assert cal.frame_view.value != good_frame, "the preview froze"
+    with pytest.raises(ValueError, match="move the box onto the object"):
+        widgets.write_params(cal.range, tmp_path / "p.yaml")
+    cal.y.value = 157
+    assert cal.range is not None and widgets.write_params(cal.range, tmp_path / "p.yaml").exists()
 
 
 def test_widgets_respond_headless():
@@ -66,3 +345,27 @@ def test_widgets_respond_headless():
     tuner._copy()
     assert tuner.copy_text.value == "HSVRange((170, 100, 80), (40, 255, 255))"
     shutil.rmtree(ROOT / "notebooks" / ".ipynb_checkpoints", ignore_errors=True)
+
+
+def test_korean_plot_labels_use_a_font_with_hangul():
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from matplotlib import font_manager
+
+    from colorlab.classroom import lang, plots
+
+    assert plots.korean_font() == "NanumGothic"
+    title = lang.label("eroded", "ko")
+    assert title == "침식"
+    fig, ax = plt.subplots()
+    text = ax.set_title(title)
+    path = font_manager.findfont(font_manager.FontProperties(family="NanumGothic"))
+    assert path.endswith("NanumGothic.ttf")
+    import warnings
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        fig.canvas.draw()                    # a font without Hangul warns "Glyph ... missing"
+    assert not [w for w in caught if "missing from" in str(w.message)], [str(w.message) for w in caught]
+    assert text.get_window_extent().width > 10
+    plt.close(fig)

@@ -36,10 +36,9 @@ def korean_font() -> str | None:
         from matplotlib import font_manager
 
         font_manager.fontManager.addfont(str(ttf))
-        family = list(matplotlib.rcParams["font.sans-serif"])
-        if "NanumGothic" not in family:
-            matplotlib.rcParams["font.sans-serif"] = ["DejaVu Sans", "NanumGothic", *family]
-        matplotlib.rcParams["font.family"] = ["sans-serif"]
+        # an explicit family list: matplotlib (3.6+) falls back glyph by glyph along it, so Latin
+        # text keeps DejaVu Sans and Hangul comes from Nanum
+        matplotlib.rcParams["font.family"] = ["DejaVu Sans", "NanumGothic"]
         matplotlib.rcParams["axes.unicode_minus"] = False    # Nanum has no U+2212 minus
         _FONT_READY = True
     return "NanumGothic"

@@ -193,6 +193,7 @@ class HSVTuner:
         self.note = w.HTML()
         self.strip = w.Image(format="png", layout=w.Layout(width="360px", height="18px"))
         self.frame_view = w.Image(format="jpeg")
+        self.frame_view.add_class("colorlab-frame")
         self.mask_view = w.Image(format="png")
         self.mask_view.add_class("colorlab-mask")
         self.copy_button = w.Button(description="copy as HSVRange", icon="copy")

@@ -145,7 +145,8 @@ def prepare(dest: Path, lang: str, release: Path = RELEASE) -> tuple[Path, list[
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="python -m colorlab.tools.workspace", description=__doc__.splitlines()[0])
     ap.add_argument("--lang", help="en or ko (default: COLORLAB_LANG, else the locale)")
-    ap.add_argument("--dest", default=str(ROOT / "lab"), help="the folder to fill (default: lab/)")
+    ap.add_argument("--dest", default=os.environ.get("COLORLAB_LAB_DIR") or str(ROOT / "lab"),
+                    help="the folder to fill (default: COLORLAB_LAB_DIR, else lab/)")
     ap.add_argument("--env-file", help="write the JupyterLab environment variables here (sh syntax)")
     args = ap.parse_args(argv)
     try:
@@ -157,7 +158,7 @@ def main(argv: list[str] | None = None) -> int:
     for rel in kept:
         print(f"kept your edited {rel} (delete it to get the current version)", file=sys.stderr)
     if args.env_file:
-        env = jupyter_config(ROOT / ".kit-lab", lang)
+        env = jupyter_config(Path(args.dest).resolve().parent / ".kit-lab", lang)
         Path(args.env_file).write_text("".join(f"export {k}='{v}'\n" for k, v in env.items()))
     print(dest)
     return 0
