@@ -1,4 +1,6 @@
-"""A student's view: JupyterLab in a real browser, the HSV tuner, a slider moved, the mask redrawn.
+"""A student's view: JupyterLab in a real browser, the HSV tuner, a slider moved, the mask redrawn;
+and `./kit lab --lang ko` as a Korean student gets it: Korean lessons and interface, their
+exercises beside the lessons, no nbgrader instructor tools, a pixel clicked in the tuner.
 
 JupyterLab listens on 127.0.0.1 on a random port, with a random token passed through the
 environment (never on a command line or in the test output). The browser is Debian's Chromium,
@@ -105,3 +107,101 @@ def test_moving_a_slider_redraws_the_mask(lab):
         browser.close()
     assert changed, "the mask image did not change after the slider moved"
     assert text == "HSVRange((170, 100, 80), (60, 255, 255))"
+
+
+def _wait_lab(proc, url, token, log_path, deadline_s=180):
+    deadline = time.monotonic() + deadline_s
+    while True:
+        try:
+            req = urllib.request.Request(f"{url}/api/status", headers={"Authorization": f"token {token}"})
+            urllib.request.urlopen(req, timeout=2).read()
+            return
+        except OSError:
+            if proc.poll() is not None or time.monotonic() > deadline:
+                pytest.fail("JupyterLab did not start:\n" + Path(log_path).read_text()[-3000:])
+            time.sleep(0.5)
+
+
+@pytest.fixture
+def korean_lab(tmp_path):
+    """`./kit lab --lang ko` itself, with a root_dir of the test's own (which must not fail)."""
+    if not Path(CHROMIUM).exists():
+        pytest.skip("Debian's chromium is not installed (apt install chromium); .ci/run installs it")
+    pytest.importorskip("playwright")
+    folder = tmp_path / "lab"
+    port, token = free_port(), secrets.token_hex(16)
+    env = dict(os.environ, JUPYTER_TOKEN=token, JUPYTER_CONFIG_DIR=str(tmp_path / "cfg"),
+               JUPYTER_RUNTIME_DIR=str(tmp_path / "rt"), MPLBACKEND="Agg", COLORLAB_LAB_DIR=str(folder),
+               LANG="C.UTF-8")
+    env.pop("COLORLAB_LANG", None)
+    log_path = tmp_path / "lab.log"
+    log = open(log_path, "w")
+    proc = subprocess.Popen(
+        [str(ROOT / "kit"), "lab", "--lang", "ko", "--no-browser", f"--ServerApp.port={port}",
+         "--ServerApp.port_retries=0", f"--ServerApp.root_dir={folder}",
+         "--LabApp.check_for_updates_class=jupyterlab.NeverCheckForUpdate"],
+        env=env, stdout=log, stderr=subprocess.STDOUT, cwd=tmp_path)
+    url = f"http://127.0.0.1:{port}"
+    try:
+        _wait_lab(proc, url, token, log_path)
+        yield url, token, folder
+    finally:
+        proc.terminate()
+        try:
+            proc.wait(timeout=20)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+        log.close()
+
+
+def test_a_korean_student_sees_korean_lessons_their_exercises_and_reads_a_pixel(korean_lab):
+    import json
+
+    from playwright.sync_api import sync_playwright
+
+    url, token, folder = korean_lab
+    listing = json.loads(urllib.request.urlopen(urllib.request.Request(
+        f"{url}/api/contents", headers={"Authorization": f"token {token}"}), timeout=10).read())
+    assert {"lessons", "exercises"} <= {c["name"] for c in listing["content"]}
+    released = folder / "exercises" / "ex1_hsv_masks" / "hsv_masks.ipynb"
+    text = released.read_text()
+    assert "과제 1 · HSV 마스크" in text and "BEGIN SOLUTION" not in text and "HIDDEN TESTS" not in text
+    with sync_playwright() as p:
+        browser = p.chromium.launch(executable_path=CHROMIUM, args=FLAGS)
+        page = browser.new_page(viewport={"width": 1400, "height": 1000})
+        page.goto(f"{url}/lab/tree/lessons/01_hsv.ipynb?token={token}")
+        page.wait_for_selector(".jp-Notebook", timeout=90_000)
+        page.wait_for_selector(".jp-Notebook-ExecutionIndicator[data-status='idle']", timeout=120_000)
+        menus = page.locator(".lm-MenuBar-itemLabel").all_inner_texts()
+        assert "파일" in menus, f"JupyterLab's menus are not in Korean: {menus}"
+        assert not any("nbgrader" in m.lower() for m in menus), menus
+        heading = page.locator(".jp-MarkdownOutput h1").first
+        assert "왜 HSV 색공간을 사용합니까" in heading.inner_text()
+        page.locator(".lm-MenuBar-item").nth(3).click()                     # 실행 (Run)
+        page.locator(".lm-Menu-item[data-command='notebook:run-all-cells']").click()
+        frame = page.locator("img.colorlab-frame")
+        frame.wait_for(state="visible", timeout=180_000)
+        mask = page.locator("img.colorlab-mask")
+        page.wait_for_timeout(500)
+        before = mask.screenshot()
+        note = page.locator(".colorlab-pixel")
+        frame.scroll_into_view_if_needed()
+        box = frame.bounding_box()
+        page.mouse.click(box["x"] + box["width"] / 2, box["y"] + box["height"] * 0.55)   # the ball
+        page.wait_for_function("el => el.textContent.includes('HSV (')", arg=note.element_handle(),
+                               timeout=15_000)
+        reading = note.inner_text()
+        readout = page.locator(".colorlab-h-hi .widget-readout")
+        readout.click()
+        page.keyboard.press("Control+A")
+        page.keyboard.type("60")
+        page.keyboard.press("Enter")
+        changed = False
+        for _ in range(40):                        # bounded: 10 s
+            page.wait_for_timeout(250)
+            if mask.screenshot() != before:
+                changed = True
+                break
+        browser.close()
+    assert "BGR (" in reading and "범위" in reading, reading
+    assert changed, "the mask image did not change after the slider moved"

@@ -59,7 +59,7 @@ def test_korean_lesson_has_the_same_code_cells(path):
     assert [c["cell_type"] for c in en["cells"]] == [c["cell_type"] for c in ko["cells"]]
     for a, b in zip(en["cells"], ko["cells"], strict=True):
         if a["cell_type"] == "code":
-            assert i18n.source_of(a) == i18n.source_of(b), f"{path.name}: a code cell differs between languages"
+            assert i18n.source_of(a) == i18n.source_of(b), f"{path.name}: a code cell differs"
 
 
 def test_every_english_text_has_its_current_translation():
@@ -95,7 +95,8 @@ def test_exercise_code_changes_do_not_disturb_their_translation():
     code["source"] = i18n.source_of(code) + "\nx = 1"
     assert i18n.problems(nb, cat, "ex4") == []
     out = i18n.translate(nb, cat, "ko")
-    assert [c for c in out["cells"] if c["cell_type"] == "code"] == [c for c in nb["cells"] if c["cell_type"] == "code"]
+    code_cells = [c for c in nb["cells"] if c["cell_type"] == "code"]
+    assert [c for c in out["cells"] if c["cell_type"] == "code"] == code_cells
     assert "과제 4" in i18n.source_of(out["cells"][0])
     assert out["cells"][0]["metadata"] == nb["cells"][0]["metadata"]     # nbgrader's grade ids kept
 
@@ -125,10 +126,11 @@ def test_korean_text_is_written_in_hapnida_style():
 @pytest.mark.parametrize("path", NOTEBOOKS, ids=_id)
 def test_every_try_it_has_a_cell_that_runs_its_suggestion(path):
     cells = i18n.read_nb(path)["cells"]
-    tries = [i for i, c in enumerate(cells) if c["cell_type"] == "markdown" and "## Try it" in i18n.source_of(c)]
+    tries = [i for i, c in enumerate(cells)
+             if c["cell_type"] == "markdown" and "## Try it" in i18n.source_of(c)]
     assert tries, "a lesson without a try-it"
     for i in tries:
-        assert i + 1 < len(cells) and cells[i + 1]["cell_type"] == "code", "the try-it's calls belong in a cell"
+        assert i + 1 < len(cells) and cells[i + 1]["cell_type"] == "code", "a try-it needs its cell"
 
 
 # --- headless, both languages ------------------------------------------------------------------
@@ -158,7 +160,8 @@ def test_notebook_runs_headless(path, tmp_path, monkeypatch):
     assert not errors, errors[:1]
     text = "".join(o.get("text", "") for c in nb.cells for o in c.get("outputs", []))
     if "07" in path.stem:                       # the kit's own words follow the notebook's language
-        assert ("정지 예" in text) == (path.parent.name == "ko") and ("stopped yes" in text) != (path.parent.name == "ko")
+        korean = path.parent.name == "ko"
+        assert ("정지 예" in text) == korean and ("stopped yes" in text) != korean
     pictures = [o for c in nb.cells for o in c.get("outputs", []) if "image/png" in o.get("data", {})]
     if "plt." in path.read_text() or "show_images(" in path.read_text():
         assert pictures, "a lesson with plots showed none"
@@ -169,7 +172,8 @@ def test_whole_set_runs_in_under_five_minutes_per_language():
         pytest.skip("runs after the notebooks (not all ran in this session)")
     for lang, names in (("en", [_id(p) for p in NOTEBOOKS]), ("ko", [_id(p) for p in KOREAN])):
         total = sum(TIMINGS[n] for n in names)
-        print(f"notebooks ({lang}): {total:.1f} s in all; " + ", ".join(f"{n} {TIMINGS[n]:.1f}s" for n in names))
+        each = ", ".join(f"{n} {TIMINGS[n]:.1f}s" for n in names)
+        print(f"notebooks ({lang}): {total:.1f} s in all; {each}")
         assert total < 300
 
 
@@ -197,12 +201,15 @@ def test_03_the_specks_sample_has_many_regions_that_cleaning_removes():
 
 
 def test_03_the_tiny_mask_as_digits():
-    tiny = np.zeros((7, 9), np.uint8); tiny[2:5, 2:6] = 255; tiny[1, 7] = 255
+    tiny = np.zeros((7, 9), np.uint8)
+    tiny[2:5, 2:6] = 255
+    tiny[1, 7] = 255
     k3 = np.ones((3, 3), np.uint8)
     eroded = cv2.erode(tiny, k3)
     assert np.count_nonzero(tiny) == 13 and np.count_nonzero(eroded) == 2 and eroded[1, 7] == 0
     restored = cv2.dilate(eroded, k3)
-    expected = tiny.copy(); expected[1, 7] = 0
+    expected = tiny.copy()
+    expected[1, 7] = 0
     assert np.array_equal(restored, expected)          # the blob comes back, the speck does not
 
 
@@ -221,7 +228,8 @@ def test_04_the_occluded_ball_centroid_and_bbox_centre_differ_visibly():
     bcx, bcy = x + w / 2, y + h / 2
     assert np.hypot(cx - bcx, cy - bcy) > 8                   # visible, and drawn zoomed 3x
     assert cx > bcx + 3 and cy < bcy - 3                      # "up and to the right"
-    region = np.zeros_like(mask); cv2.drawContours(region, [c], -1, 255, -1)
+    region = np.zeros_like(mask)
+    cv2.drawContours(region, [c], -1, 255, -1)
     pm = cv2.moments(region, binaryImage=True)
     boundary = len(cv2.findContours(region, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)[-2][0])
     assert pm["m00"] == cv2.countNonZero(region) > m["m00"]
@@ -233,7 +241,8 @@ def test_01_the_tuner_states_the_mask_share_and_the_floor_floods_past_hue_15():
     from colorlab.classroom import widgets
 
     tuner = widgets.HSVTuner({"basic_red": _sample("basic_red").image}, "red")
-    assert re.search(r"Mask \(after noise removal\): [\d,]+ px \(0\.9 %\)", tuner.note.value), tuner.note.value
+    note = tuner.note.value
+    assert re.search(r"Mask \(after noise removal\): [\d,]+ px \(0\.9 %\)", note), note
     orange = _sample("basic_orange").image
     sizes = {}
     for hi in (14, 15, 16, 17):
@@ -267,16 +276,19 @@ def test_02_a_custom_range_goes_into_evaluate_and_the_columns_are_explained():
 
     low_v = cl.FollowerConfig(target_color="custom", custom_hsv_lower=(170, 100, 40),
                               custom_hsv_upper=(10, 255, 255))
-    dim = [s for s in __import__("colorlab.world.data", fromlist=["x"]).load_samples(color="red", tags="dim")]
-    assert summarize(evaluate(dim, low_v), by="tag")[-1].hit_rate > summarize(evaluate(dim), by="tag")[-1].hit_rate
+    from colorlab.world.data import load_samples
+
+    dim = load_samples(color="red", tags="dim")
+    lowered, preset = (summarize(evaluate(dim, cfg), by="tag")[-1].hit_rate for cfg in (low_v, None))
+    assert lowered > preset
     table = next(t for t in _md(NOTEBOOKS[2]) if "| `FP` |" in t)
     for col in ("pos", "hit", "err px", "IoU", "neg", "FP"):
         assert f"| `{col}` |" in table
 
 
 def test_02_the_command_line_evaluate_runs_as_the_lesson_calls_it():
-    run = subprocess.run([sys.executable, "-m", "colorlab.tools.cli", "evaluate", "--source", "real", "--misses"],
-                         capture_output=True, text=True, timeout=300)
+    cmd = [sys.executable, "-m", "colorlab.tools.cli", "evaluate", "--source", "real", "--misses"]
+    run = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
     assert run.returncode == 0 and "group" in run.stdout, run.stderr[-500:]
 
 
@@ -313,7 +325,8 @@ def test_07_the_animation_map_shows_the_ball():
     bx, by = r.log[-1].target_xy
     (x0, x1), (y0, y1) = ax_top.get_xlim(), ax_top.get_ylim()
     assert min(x0, x1) < by < max(x0, x1) and min(y0, y1) < bx < max(y0, y1), "the ball is off the map"
-    assert "정지 예" in plots.format_metrics(r.metrics.__class__(**{**r.metrics.as_dict(), "stopped": True}), "ko")
+    stopped = r.metrics.__class__(**{**r.metrics.as_dict(), "stopped": True})
+    assert "정지 예" in plots.format_metrics(stopped, "ko")
     assert re.fullmatch(r"[^0-9]*(\d+\.\d{2}|\d+|-)( [ms])?(, [^,]*)*", plots.format_metrics(r.metrics, "en"))
 
 

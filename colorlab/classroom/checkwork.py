@@ -110,7 +110,8 @@ def check_my_work(path: str | Path, history: list[str] | None = None) -> list[Ce
     lang = notebook_lang(p) if p.exists() else "en"
     if not p.exists():
         print(say(f"{p}: no such notebook here. Run check_my_work with this notebook's file name.",
-                  f"{p}: 이 폴더에 그런 노트북이 없습니다. 지금 노트북의 파일 이름으로 check_my_work를 실행하십시오.",
+                  f"{p}: 이 폴더에 그런 노트북이 없습니다. 지금 노트북의 "
+                  "파일 이름으로 check_my_work를 실행하십시오.",
                   lang))
         return None
     unsaved = unsaved_functions(p, _history() if history is None else history)
@@ -120,7 +121,8 @@ def check_my_work(path: str | Path, history: list[str] | None = None) -> list[Ce
                   "The check (and the grader) reads the saved file. Save the notebook (Ctrl-S, or "
                   "File > Save Notebook), then run this cell again.",
                   f"확인하지 않았습니다: 이 커널에서 실행한 {names}이(가) 저장된 파일 {p.name}과 다릅니다. "
-                  "확인과 채점은 저장된 파일을 읽습니다. 노트북을 저장한 뒤(Ctrl-S 또는 File > Save Notebook) "
+                  "확인과 채점은 저장된 파일을 읽습니다. 노트북을 저장한 "
+                  "뒤(Ctrl-S 또는 File > Save Notebook) "
                   "이 셀을 다시 실행하십시오.", lang))
         return None
     print(say(f"Checking the saved {p.name} (what you hand in)...",

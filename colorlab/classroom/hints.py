@@ -45,10 +45,12 @@ HINTS: tuple[Hint, ...] = (
          "Python 리스트를 반환했습니다. NumPy 배열(np.array(...) 또는 cv2 함수의 결과)을 반환하십시오."),
     Hint(r"expected a numpy array, got NoneType|got None\b|'NoneType' object",
          "Your function returned None: is a `return` missing, or does one branch fall through?",
-         "함수가 None을 반환했습니다: return이 빠졌거나, 어떤 경우에 return 없이 끝나지 않는지 확인하십시오."),
+         "함수가 None을 반환했습니다: return이 빠졌거나, "
+         "어떤 경우에 return 없이 끝나지 않는지 확인하십시오."),
     Hint(r"expected shape",
          "The mask's shape differs: a mask has the image's height and width and no channel axis (2-D).",
-         "마스크의 모양(shape)이 다릅니다: 마스크는 이미지와 높이·너비가 같고 채널 축이 없는 2차원 배열입니다."),
+         "마스크의 모양(shape)이 다릅니다: 마스크는 이미지와 "
+         "높이·너비가 같고 채널 축이 없는 2차원 배열입니다."),
     Hint(r"expected a number, got (tuple|list|ndarray)",
          "Return one number, not a tuple, list or array: e.g. `float(value)`.",
          "튜플, 리스트, 배열이 아니라 숫자 하나를 반환하십시오: 예를 들어 `float(value)`."),
@@ -61,7 +63,8 @@ HINTS: tuple[Hint, ...] = (
          "정의되지 않은 이름이 있습니다: 위의 셀을 먼저 실행하고(Run > Run All Above) 철자를 확인하십시오."),
     Hint(r"Unsupported data type|src data type|depth.*not supported|!_src\.empty\(\)",
          "OpenCV refused the array: masks and images must be uint8 NumPy arrays, not bool, float or empty.",
-         "OpenCV가 배열을 받지 않았습니다: 마스크와 이미지는 bool, float, 빈 배열이 아닌 uint8 NumPy 배열이어야 "
+         "OpenCV가 배열을 받지 않았습니다: 마스크와 이미지는 bool, "
+         "float, 빈 배열이 아닌 uint8 NumPy 배열이어야 "
          "합니다."),
     Hint(r"differ from the expected mask",
          "Some pixels differ: check that both ends of the range are inclusive (<=) and, for red, the wrap "

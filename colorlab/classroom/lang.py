@@ -36,7 +36,8 @@ KO: dict[str, str] = {
     "close": "닫힘 (팽창 후 침식)",
     "lecture: erode 1, dilate 2": "강의: 침식 1회, 팽창 2회",
     "contour, bbox and centroid": "윤곽선, 외접 사각형, 중심점",
-    "zoomed: red dot = centroid, green cross = bbox centre": "확대: 빨간 점 = 중심점, 초록 십자 = 사각형 중심",
+    "zoomed: red dot = centroid, green cross = bbox centre":
+        "확대: 빨간 점 = 중심점, 초록 십자 = 사각형 중심",
     "OpenCV hue (0-179)": "OpenCV 색상 H (0-179)",
     "deadband": "허용 오차 구간",
     "robot path": "로봇 경로",

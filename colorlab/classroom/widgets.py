@@ -64,7 +64,8 @@ def zoom(img: np.ndarray, box: tuple[int, int, int, int], scale: int = 3, margin
     return cv2.resize(crop, None, fx=scale, fy=scale, interpolation=cv2.INTER_NEAREST)
 
 
-def pixel_readout(bgr: np.ndarray, x: int, y: int, rng: HSVRange | None = None, lang: str | None = None) -> str:
+def pixel_readout(bgr: np.ndarray, x: int, y: int, rng: HSVRange | None = None,
+                  lang: str | None = None) -> str:
     """What a click on pixel (x, y) tells: its B, G, R and its H, S, V, and whether rng keeps it."""
     h, w = bgr.shape[:2]
     if not (0 <= x < w and 0 <= y < h):
@@ -128,7 +129,8 @@ def write_params(rng: HSVRange | None, path: str | Path, base: FollowerConfig | 
     if not isinstance(rng, HSVRange):
         raise ValueError(say("no HSV range to write: the calibrator's box is not on the object "
                              "(its note says why); move the box onto the object and run this cell again",
-                             "저장할 HSV 범위가 없습니다: 보정기의 상자가 물체 위에 있지 않습니다(안내 문구에 "
+                             "저장할 HSV 범위가 없습니다: 보정기의 "
+                             "상자가 물체 위에 있지 않습니다(안내 문구에 "
                              "이유가 있습니다). 상자를 물체 위로 옮긴 뒤 이 셀을 다시 실행하십시오"))
     p = Path(path)
     p.write_text("# Written by the colorlab calibrator. Hue is OpenCV's 0-179.\n"
@@ -236,7 +238,8 @@ class HSVTuner:
         self.mask_view.value = _encode(_small(mask), "png")
         self.strip.value = _encode(hue_strip(rng), "png")
         lo, hi = rng.lower[0], rng.upper[0]
-        wrap = say(f"<b>wraps through 0</b>: hue &ge; {lo} or &le; {hi}" if rng.wraps else f"hue {lo} to {hi}",
+        wrap = say(f"<b>wraps through 0</b>: hue &ge; {lo} or &le; {hi}" if rng.wraps
+                   else f"hue {lo} to {hi}",
                    f"<b>0을 지나 한 바퀴 돕니다 (wraps through 0)</b>: 색상 &ge; {lo} 또는 &le; {hi}"
                    if rng.wraps else f"색상 {lo}~{hi}")
         area = mask_note(mask)
@@ -247,11 +250,14 @@ class HSVTuner:
         flood = np.count_nonzero(mask) > 0.25 * mask.size
         warn = say(" <b>More than a quarter of the frame is white: the floor or the wall has joined the "
                    "mask; narrow the range.</b>",
-                   " <b>화면의 4분의 1 이상이 흰색입니다: 바닥이나 벽이 마스크에 들어왔으니 범위를 좁히십시오.</b>"
+                   " <b>화면의 4분의 1 이상이 흰색입니다: 바닥이나 "
+                   "벽이 마스크에 들어왔으니 범위를 좁히십시오.</b>"
                    ) if flood else ""
-        self.note.value = say(f"OpenCV hue is 0-179. {wrap}. Mask (after noise removal): {area} of the frame. "
+        self.note.value = say(f"OpenCV hue is 0-179. {wrap}. Mask (after noise removal): {area} "
+                              "of the frame. "
                               f"{found}.{warn}",
-                              f"OpenCV의 색상(H)은 0-179입니다. {wrap}. 마스크(노이즈 제거 후): 화면의 {area}. "
+                              f"OpenCV의 색상(H)은 0-179입니다. {wrap}. "
+                              f"마스크(노이즈 제거 후): 화면의 {area}. "
                               f"{found}.{warn}")
 
     def read_pixel(self, x: int, y: int) -> str:

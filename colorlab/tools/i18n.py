@@ -29,7 +29,7 @@ EXERCISES = ROOT / "exercises"
 I18N = ROOT / "i18n"
 LANGUAGES = ("ko",)
 HASH_CHARS = 12
-_MARKER = re.compile(r"^<!-- en ([0-9a-f]{%d}) -->[ \t]*$" % HASH_CHARS, re.M)
+_MARKER = re.compile(r"^<!-- en ([0-9a-f]{" + str(HASH_CHARS) + r"}) -->[ \t]*$", re.M)
 
 
 def text_hash(text: str) -> str:
@@ -102,7 +102,7 @@ def translate(nb: dict, catalog: dict[str, str], lang: str, name: str = "noteboo
     bad = [p for p in problems(nb, catalog, name) if p.kind == "missing"]
     if bad:
         raise ValueError("no translation for: " + "; ".join(p.line() for p in bad)
-                         + f" (run: python -m colorlab.tools.i18n todo)")
+                         + " (run: python -m colorlab.tools.i18n todo)")
     out = copy.deepcopy(nb)
     for cell in out["cells"]:
         if cell["cell_type"] == "markdown":

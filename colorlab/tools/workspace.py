@@ -57,11 +57,13 @@ def released(assignments: list[str], release: Path = RELEASE) -> dict[str, list[
     for a in assignments:
         masters = sorted((ROOT / "exercises" / a).glob("*.ipynb"))
         outs = [release / a / m.name for m in masters]
-        if not all(o.exists() and o.stat().st_mtime >= m.stat().st_mtime for m, o in zip(masters, outs)):
+        fresh = [o.exists() and o.stat().st_mtime >= m.stat().st_mtime
+                 for m, o in zip(masters, outs, strict=True)]
+        if not all(fresh):
             stale.append(a)
     if stale:
-        run = subprocess.run([sys.executable, "-m", "colorlab.tools.cli", "grade", "release", ",".join(stale)],
-                             capture_output=True, text=True, cwd=ROOT)
+        cmd = [sys.executable, "-m", "colorlab.tools.cli", "grade", "release", ",".join(stale)]
+        run = subprocess.run(cmd, capture_output=True, text=True, cwd=ROOT)
         if run.returncode != 0:
             raise RuntimeError(f"colorlab grade release {','.join(stale)} failed:\n{run.stdout}{run.stderr}")
     return {a: sorted((release / a).glob("*.ipynb")) for a in assignments}
@@ -143,7 +145,8 @@ def prepare(dest: Path, lang: str, release: Path = RELEASE) -> tuple[Path, list[
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m colorlab.tools.workspace", description=__doc__.splitlines()[0])
+    ap = argparse.ArgumentParser(prog="python -m colorlab.tools.workspace",
+                                 description=__doc__.splitlines()[0])
     ap.add_argument("--lang", help="en or ko (default: COLORLAB_LANG, else the locale)")
     ap.add_argument("--dest", default=os.environ.get("COLORLAB_LAB_DIR") or str(ROOT / "lab"),
                     help="the folder to fill (default: COLORLAB_LAB_DIR, else lab/)")
