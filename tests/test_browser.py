@@ -8,6 +8,7 @@ driven by Playwright; nothing is downloaded.
 """
 
 import os
+import re
 import secrets
 import shutil
 import socket
@@ -177,8 +178,9 @@ def test_a_korean_student_sees_korean_lessons_their_exercises_and_reads_a_pixel(
         assert not any("nbgrader" in m.lower() for m in menus), menus
         heading = page.locator(".jp-MarkdownOutput h1").first
         assert "왜 HSV 색공간을 사용합니까" in heading.inner_text()
-        page.locator(".lm-MenuBar-item").nth(3).click()                     # 실행 (Run)
-        page.locator(".lm-Menu-item[data-command='notebook:run-all-cells']").click()
+        page.locator(".jp-Cell.jp-CodeCell").first.click()        # focus the notebook, as a student does
+        page.locator(".lm-MenuBar-itemLabel", has_text="실행").first.click()            # Run
+        page.locator(".lm-Menu-itemLabel", has_text=re.compile("^모든 셀 실행$")).first.click()  # Run All
         frame = page.locator("img.colorlab-frame")
         frame.wait_for(state="visible", timeout=180_000)
         mask = page.locator("img.colorlab-mask")

@@ -72,7 +72,7 @@ def pixel_readout(bgr: np.ndarray, x: int, y: int, rng: HSVRange | None = None,
         return say(f"({x}, {y}) is outside the {w}x{h} image", f"({x}, {y})는 {w}x{h} 이미지 밖입니다", lang)
     b, g, r = (int(v) for v in bgr[y, x])
     hh, ss, vv = (int(v) for v in to_hsv(bgr[y:y + 1, x:x + 1])[0, 0])
-    text = f"(x={x}, y={y}): BGR ({b}, {g}, {r}) &rarr; HSV ({hh}, {ss}, {vv})"
+    text = f"(x={x}, y={y}): BGR ({b}, {g}, {r}) → HSV ({hh}, {ss}, {vv})"
     if rng is not None:
         inside = rng.contains(hh, ss, vv)
         text += say(" - inside the range" if inside else " - outside the range",
