@@ -44,8 +44,8 @@ def korean_font() -> str | None:
     return "NanumGothic"
 
 __all__ = [
-    "animate", "animation_html", "plot_path", "plot_signals", "plot_sweep", "show_images",
-    "summary_figure",
+    "animate", "animation_html", "format_metrics", "korean_font", "plot_path", "plot_signals", "plot_sweep",
+    "show_images", "summary_figure",
 ]
 
 

@@ -21,7 +21,7 @@ from .lang import say
 
 __all__ = [
     "calibration_views", "Calibrator", "DISPLAY_WIDTH", "draw_blob", "HSVTuner", "hue_strip",
-    "params_for", "SimPlayer", "tuner_views", "write_params",
+    "mask_note", "params_for", "pixel_readout", "SimPlayer", "tuner_views", "write_params", "zoom",
 ]
 
 DISPLAY_WIDTH = 320

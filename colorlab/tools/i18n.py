@@ -23,6 +23,10 @@ from collections.abc import Iterable
 from dataclasses import dataclass
 from pathlib import Path
 
+__all__ = ["Problem", "all_problems", "build", "exercise_catalog", "exercise_pairs", "lesson_pairs",
+           "load_catalog", "main", "parse_catalog", "problems", "read_nb", "source_of", "text_hash",
+           "translate", "write_nb"]
+
 ROOT = Path(__file__).resolve().parents[2]
 NOTEBOOKS = ROOT / "notebooks"
 EXERCISES = ROOT / "exercises"

@@ -25,6 +25,8 @@ from pathlib import Path
 
 from . import i18n
 
+__all__ = ["jupyter_config", "main", "pick_lang", "prepare", "released"]
+
 ROOT = i18n.ROOT
 RELEASE = ROOT / "grading" / "release"
 LOCALES = {"en": "en", "ko": "ko_KR"}
