@@ -81,6 +81,7 @@ def test_moving_a_slider_redraws_the_mask(lab):
         page.goto(f"{url}/lab/tree/01_hsv.ipynb?token={token}")
         page.wait_for_selector(".jp-Notebook", timeout=60_000)
         page.wait_for_selector(".jp-Notebook-ExecutionIndicator[data-status='idle']", timeout=90_000)
+        page.locator(".jp-Cell.jp-CodeCell").first.click()        # focus the notebook, as a student does
         page.locator(".lm-MenuBar-itemLabel", has_text="Run").first.click()
         page.locator(".lm-Menu-itemLabel", has_text="Run All Cells").first.click()
         mask = page.locator("img.colorlab-mask")
