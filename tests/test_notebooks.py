@@ -101,6 +101,30 @@ def test_exercise_code_changes_do_not_disturb_their_translation():
     assert out["cells"][0]["metadata"] == nb["cells"][0]["metadata"]     # nbgrader's grade ids kept
 
 
+@pytest.mark.parametrize("path", sorted((ROOT / "exercises").glob("*/*.ipynb")), ids=lambda p: p.parent.name)
+def test_a_korean_exercise_reaches_the_grader_with_its_locked_cells_unchanged(path):
+    from nbgrader.utils import compute_checksum
+
+    from colorlab.tools.workspace import student_copy
+
+    nb = i18n.read_nb(path)
+    ko = student_copy(path, "ko", path.parent.name)
+    locked = {c["metadata"]["nbgrader"]["grade_id"]: c for c in nb["cells"]
+              if c.get("metadata", {}).get("nbgrader", {}).get("locked")}
+    mine = {c["metadata"]["nbgrader"]["grade_id"]: c for c in ko["cells"]
+            if c.get("metadata", {}).get("nbgrader", {}).get("locked")}
+    assert mine.keys() == locked.keys()
+    for gid, cell in locked.items():
+        assert i18n.source_of(mine[gid]) == i18n.source_of(cell)
+        def checksum(c):
+            return compute_checksum(nbformat.from_dict({**c, "source": i18n.source_of(c)}))
+        assert checksum(mine[gid]) == checksum(cell)
+    intro = next(i for i, c in enumerate(ko["cells"]) if c["cell_type"] == "markdown")
+    assert "과제" in i18n.source_of(ko["cells"][intro]) and "nbgrader" not in ko["cells"][intro]["metadata"]
+    assert ko["cells"][intro + 1]["metadata"]["jupyter"]["source_hidden"] is True
+    assert ko["metadata"]["colorlab"]["lang"] == "ko"
+
+
 @pytest.mark.parametrize("path", NOTEBOOKS, ids=_id)
 def test_each_lesson_names_its_section_asks_to_predict_and_points_at_an_exercise(path):
     en, ko = _md(path), _md(path.parent / "ko" / path.name)

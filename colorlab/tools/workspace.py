@@ -25,7 +25,7 @@ from pathlib import Path
 
 from . import i18n
 
-__all__ = ["jupyter_config", "main", "pick_lang", "prepare", "released"]
+__all__ = ["jupyter_config", "main", "pick_lang", "prepare", "released", "student_copy"]
 
 ROOT = i18n.ROOT
 RELEASE = ROOT / "grading" / "release"
@@ -71,12 +71,37 @@ def released(assignments: list[str], release: Path = RELEASE) -> dict[str, list[
     return {a: sorted((release / a).glob("*.ipynb")) for a in assignments}
 
 
-def _student_copy(nb_path: Path, lang: str, assignment: str) -> bytes:
+def student_copy(nb_path: Path, lang: str, assignment: str) -> dict:
+    """A released exercise in `lang`. nbgrader's locked cells must reach the grader unchanged (else
+    it restores them and the batch flags "locked cell edited"), so their translation goes in a new
+    cell just above each, and the original is kept, collapsed (source_hidden is not checksummed)."""
     nb = i18n.read_nb(nb_path)
-    if lang != "en":
-        nb = i18n.translate(nb, i18n.exercise_catalog(lang, assignment, nb_path.stem), lang, nb_path.name)
-    else:
-        nb.setdefault("metadata", {})["colorlab"] = {"lang": "en"}
+    nb.setdefault("metadata", {})["colorlab"] = {"lang": lang}
+    if lang == "en":
+        return nb
+    catalog = i18n.exercise_catalog(lang, assignment, nb_path.stem)
+    missing = [p for p in i18n.problems(nb, catalog, nb_path.name) if p.kind == "missing"]
+    if missing:
+        raise ValueError("no translation for: " + "; ".join(p.line() for p in missing))
+    cells = []
+    for c in nb["cells"]:
+        if c["cell_type"] == "markdown":
+            text = catalog[i18n.text_hash(i18n.source_of(c))]
+            grader = c.get("metadata", {}).get("nbgrader")
+            if grader:
+                cells.append({"cell_type": "markdown", "id": f"{c.get('id', 'cell')}-{lang}"[:64],
+                              "metadata": {"colorlab": {"translation_of": grader.get("grade_id")}},
+                              "source": text.splitlines(keepends=True)})
+                c.setdefault("metadata", {}).setdefault("jupyter", {})["source_hidden"] = True
+            else:
+                c["source"] = text.splitlines(keepends=True)
+        cells.append(c)
+    nb["cells"] = cells
+    return nb
+
+
+def _student_bytes(nb_path: Path, lang: str, assignment: str) -> bytes:
+    nb = student_copy(nb_path, lang, assignment)
     return (json.dumps(nb, sort_keys=True, indent=1, ensure_ascii=False) + "\n").encode("utf-8")
 
 
@@ -137,7 +162,7 @@ def prepare(dest: Path, lang: str, release: Path = RELEASE) -> tuple[Path, list[
     assignments = sorted(p.name for p in (ROOT / "exercises").iterdir() if p.is_dir())
     for a, notebooks in released(assignments, release).items():
         for nb in notebooks:
-            copier.put(f"exercises/{a}/{nb.name}", _student_copy(nb, lang, a))
+            copier.put(f"exercises/{a}/{nb.name}", _student_bytes(nb, lang, a))
         for extra in (release / a).iterdir():                  # data files released with it
             if extra.is_file() and extra.suffix != ".ipynb":
                 copier.put(f"exercises/{a}/{extra.name}", extra.read_bytes())
