@@ -71,6 +71,28 @@ def lab(tmp_path):
     log.close()
 
 
+def run_all_until(page, menu: str, item, target, seconds: float = 240.0):
+    """Run All Cells from the menu, as a student does, until `target` shows. On a busy machine a
+    click can land before the notebook takes it (nothing starts running): then click again, at
+    most every 30 s, until the bounded deadline."""
+    deadline = time.monotonic() + seconds
+    while True:
+        page.locator(".jp-Cell.jp-CodeCell").first.click()        # focus the notebook
+        page.locator(".lm-MenuBar-itemLabel", has_text=menu).first.click()
+        page.locator(".lm-Menu-itemLabel", has_text=item).first.click()
+        try:
+            target.wait_for(state="visible", timeout=30_000)
+            return
+        except Exception:
+            started = page.locator(".jp-InputPrompt", has_text=re.compile(r"\[[0-9*]+\]")).count()
+            if time.monotonic() > deadline:
+                raise
+            if started:                     # running, just slow: keep waiting, do not restart
+                remaining = max(1.0, deadline - time.monotonic())
+                target.wait_for(state="visible", timeout=remaining * 1000)
+                return
+
+
 def test_moving_a_slider_redraws_the_mask(lab):
     from playwright.sync_api import sync_playwright
 
@@ -81,11 +103,8 @@ def test_moving_a_slider_redraws_the_mask(lab):
         page.goto(f"{url}/lab/tree/01_hsv.ipynb?token={token}")
         page.wait_for_selector(".jp-Notebook", timeout=60_000)
         page.wait_for_selector(".jp-Notebook-ExecutionIndicator[data-status='idle']", timeout=90_000)
-        page.locator(".jp-Cell.jp-CodeCell").first.click()        # focus the notebook, as a student does
-        page.locator(".lm-MenuBar-itemLabel", has_text="Run").first.click()
-        page.locator(".lm-Menu-itemLabel", has_text="Run All Cells").first.click()
         mask = page.locator("img.colorlab-mask")
-        mask.wait_for(state="visible", timeout=120_000)
+        run_all_until(page, "Run", "Run All Cells", mask)
         page.wait_for_timeout(500)
         before = mask.screenshot()
         readout = page.locator(".colorlab-h-hi .widget-readout")
@@ -179,11 +198,8 @@ def test_a_korean_student_sees_korean_lessons_their_exercises_and_reads_a_pixel(
         assert not any("nbgrader" in m.lower() for m in menus), menus
         heading = page.locator(".jp-MarkdownOutput h1").first
         assert "왜 HSV 색공간을 사용합니까" in heading.inner_text()
-        page.locator(".jp-Cell.jp-CodeCell").first.click()        # focus the notebook, as a student does
-        page.locator(".lm-MenuBar-itemLabel", has_text="실행").first.click()            # Run
-        page.locator(".lm-Menu-itemLabel", has_text=re.compile("^모든 셀 실행$")).first.click()  # Run All
         frame = page.locator("img.colorlab-frame")
-        frame.wait_for(state="visible", timeout=180_000)
+        run_all_until(page, "실행", re.compile("^모든 셀 실행$"), frame)       # Run, Run All
         mask = page.locator("img.colorlab-mask")
         page.wait_for_timeout(500)
         before = mask.screenshot()
