@@ -9,6 +9,7 @@ import os
 import socket
 import subprocess
 import sys
+from pathlib import Path
 
 import colorlab_grading as grading
 import nbformat
@@ -259,3 +260,22 @@ def test_a_regrade_replaces_every_score_failed_ones_included(tmp_path):
     }
     assert book == rows == {"alice": 4.0, "bob": 5.0, "carol": 0.0}
     assert "carol" in grading.summary(list(second.values())) and "0/5" in grading.summary([second["carol"]])
+
+
+def test_the_launcher_never_hands_a_shared_folder_to_a_grader_user(tmp_path):
+    """A connection file outside a job's runtime folder (e.g. straight in /tmp) is refused before
+    anything is chowned: /tmp once ended up owned by a grader user with mode 0700."""
+    import pwd
+    import stat
+
+    from colorlab_grading import sandbox
+    conn = tmp_path / "kernel-1.json"
+    conn.write_text('{"transport": "ipc", "ip": "x"}')
+    before = [(p, p.stat()) for p in (Path("/tmp"), tmp_path)]
+    env = {**os.environ, "COLORLAB_SANDBOX_UID": str(pwd.getpwnam("nobody").pw_uid)}
+    run = subprocess.run([sys.executable, sandbox.__file__, str(conn)], env=env, capture_output=True,
+                         text=True, timeout=60)
+    assert run.returncode != 0 and "not in a grading job's runtime folder" in run.stderr
+    for p, st in before:
+        now = p.stat()
+        assert (now.st_uid, stat.S_IMODE(now.st_mode)) == (st.st_uid, stat.S_IMODE(st.st_mode)), p

@@ -222,6 +222,12 @@ def launch(connection_file: str) -> None:
     uid = int(os.environ["COLORLAB_SANDBOX_UID"])
     conn = Path(connection_file).resolve()
     runtime = conn.parent
+    # The runtime folder is handed to the grader user below (chown, mode 0700): it must be a job
+    # folder the grader made for this, never a shared one such as /tmp or a caller's runtime dir.
+    base = runtime_base().resolve()
+    if runtime.parent != base or not runtime.name.startswith(("job-", "check-")):
+        raise SystemExit(f"colorlab sandbox: the connection file {conn} is not in a grading job's "
+                         f"runtime folder under {base}; refusing to hand {runtime} to a grader user")
     info = json.loads(conn.read_text())
     if info.get("transport") != "ipc":
         raise SystemExit("colorlab sandbox: the kernel must use ipc transport (no network inside)")

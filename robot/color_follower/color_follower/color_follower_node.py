@@ -12,6 +12,7 @@ process the launch file starts between this node and the base.
 import difflib
 import json
 import math
+import os
 import signal
 import sys
 import threading
@@ -157,6 +158,11 @@ class ColorFollowerNode(Node):
             CompressedImage if compressed else Image, config.image_topic, self.on_image,
             image_qos)
         self.status_pub = self.create_publisher(String, STATUS_TOPIC, 10)
+        # Which run of the node this is: when two of the same name see each other's status (on
+        # a busy machine discovery can outlast the start-up window), the younger steps down.
+        self.instance = (time.time(), os.getpid())
+        self.duplicate = None
+        self.peer_sub = self.create_subscription(String, STATUS_TOPIC, self.on_peer_status, 10)
         self.counts = {'frames': 0, 'bad_frames': 0, 'errors': 0, 'commands': 0, 'stops': 0,
                        'debug_images': 0, 'debug_bytes': 0, 'reason': 'starting'}
         self.add_on_set_parameters_callback(self.on_parameters)
@@ -218,7 +224,7 @@ class ColorFollowerNode(Node):
     # --- callbacks --------------------------------------------------------------------------
     def on_image(self, msg):
         """Decode, step the follower, publish its command and (if watched) the debug images."""
-        if self.starting:
+        if self.starting or self.duplicate is not None:
             return
         self.watchdog.frame(time.monotonic())
         self._stopped_for_timeout = False
@@ -266,10 +272,24 @@ class ColorFollowerNode(Node):
         if self.starting:
             return                      # silent while looking for another follower's status
         try:
-            status = dict(self.counts, target_color=self.follower.config.target_color)
+            status = dict(self.counts, target_color=self.follower.config.target_color,
+                          node=self.get_fully_qualified_name(), instance=list(self.instance))
             self.status_pub.publish(String(data=json.dumps(status)))
         except Exception as exc:  # noqa: B902
             self.failed('the status timer', exc)
+
+    def on_peer_status(self, msg):
+        """Note an older live follower of this node's name: this one must then stop driving."""
+        try:
+            peer = json.loads(msg.data)
+            other = tuple(peer.get('instance') or ())
+            if (peer.get('node') == self.get_fully_qualified_name() and len(other) == 2
+                    and other != self.instance and tuple(other) < self.instance):
+                if self.duplicate is None:
+                    self.stop()
+                self.duplicate = other
+        except Exception as exc:  # noqa: B902
+            self.failed('the status listener', exc)
 
     def on_parameters(self, params):
         """Validate a live change with FollowerConfig; refuse it with the reason."""
@@ -357,9 +377,18 @@ def main(args=None):
     except Exception as exc:  # noqa: B902 - anything else at start-up still stops the robot
         _emergency_stop(StartRefused(f'not starting: {type(exc).__name__}: {exc}'))
         sys.exit(2)
+    refused = False
     try:
         while rclpy.ok() and not stop_requested.is_set():
             executor.spin_once(timeout_sec=0.05)
+            if node.duplicate is not None:      # found after start-up: the older one drives
+                node.get_logger().error(
+                    f'another node named {node.get_fully_qualified_name()} is already running '
+                    '(seen after start-up); two followers would both drive, so this one stops. '
+                    'Stop the other one, or start this one with '
+                    '--ros-args -r __node:=another_name')
+                refused = True
+                break
     except ExternalShutdownException:
         pass
     finally:
@@ -367,6 +396,8 @@ def main(args=None):
         executor.remove_node(node)
         node.destroy_node()
         rclpy.try_shutdown()
+    if refused:
+        sys.exit(2)
 
 
 def _topic_from_args(argv):
