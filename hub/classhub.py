@@ -1,0 +1,397 @@
+"""The class hub: one server, JupyterHub + nbgrader's exchange, every student a real Unix user.
+
+    ./kit hub install [--root DIR]           exchange, course, lesson repositories, configs (as root)
+    ./kit hub add-students ROSTER.csv        Unix accounts (home 0700) + lesson language: `name,lang`
+    ./kit hub start                          JupyterHub on 127.0.0.1:8000 (COLORLAB_HUB_IP to change)
+    ./kit hub update-lessons                 new lesson versions; students keep their edits
+    ./kit hub release|collect|autograde|feedback ASSIGNMENT
+                                             the instructor's round trip through the exchange
+
+Who may read what is decided by Unix permissions, as nbgrader's exchange expects (its own source
+checks `os.access`-style modes, see _exchange()): the course folder (masters, hidden tests,
+gradebook, submissions) is root:<instructors group> 2770; the exchange is 1777 with the course's
+inbound 2733 + sticky (students write, cannot list or rename what others wrote); homes are 0700.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import grp
+import json
+import os
+import pwd
+import shutil
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+
+HUB = Path(__file__).resolve().parent
+ROOT = HUB.parent                             # the kit's checkout
+DEFAULT_ROOT = Path(os.environ.get("COLORLAB_HUB_ROOT", "/srv/colorlab-hub"))
+COURSE_ID = "colorlab"
+INSTRUCTORS = "colorlab-instructors"          # Unix group that may read and grade the course
+LANGS = ("en", "ko")
+
+
+# --- the one coupling to the lessons: which notebooks a language has ----------------------------
+
+def lesson_notebooks(lang: str, notebooks: Path = ROOT / "notebooks") -> list[Path]:
+    """The lesson notebooks for `lang`, falling back to English where that language has none.
+
+    English lessons are notebooks/NN_*.ipynb; another language's are notebooks/<lang>/NN_*.ipynb
+    (the layout the Korean lessons are generated into). This is the only place that knows it."""
+    english = sorted(notebooks.glob("[0-9][0-9]_*.ipynb"))
+    if lang == "en":
+        return english
+    own = {p.name: p for p in sorted((notebooks / lang).glob("[0-9][0-9]_*.ipynb"))}
+    return [own.get(p.name, p) for p in english] + [p for n, p in own.items()
+                                                    if n not in {e.name for e in english}]
+
+
+# --- layout -------------------------------------------------------------------------------------
+
+class Layout:
+    """Where everything of one hub lives, under one root folder."""
+
+    def __init__(self, root: str | Path = DEFAULT_ROOT):
+        self.root = Path(root)
+        self.exchange = self.root / "exchange"
+        self.course = self.root / "course"
+        self.source = self.course / "source"
+        self.content = self.root / "content"
+        self.state = self.root / "state"
+        self.student_config = self.root / "config" / "student"
+        self.instructor_config = self.root / "config" / "instructor"
+        self.bin = self.root / "bin"
+        self.settings_file = self.root / "hub.json"
+
+    def settings(self) -> dict:
+        return json.loads(self.settings_file.read_text())
+
+    def save(self, settings: dict) -> None:
+        self.settings_file.write_text(json.dumps(settings, indent=1, sort_keys=True))
+        os.chmod(self.settings_file, 0o644)
+
+    def lessons_repo(self, lang: str) -> Path:
+        return self.content / f"lessons-{lang}.git"
+
+
+def _need_root() -> None:
+    if os.geteuid() != 0:
+        raise SystemExit("colorlab hub: run this as root (it creates Unix accounts and sets owners)")
+
+
+def _git(*args: str, cwd: Path | None = None) -> str:
+    env = {**os.environ, "GIT_AUTHOR_NAME": "colorlab", "GIT_AUTHOR_EMAIL": "hub@localhost",
+           "GIT_COMMITTER_NAME": "colorlab", "GIT_COMMITTER_EMAIL": "hub@localhost"}
+    run = subprocess.run(["git", *args], cwd=cwd, env=env, capture_output=True, text=True, timeout=120)
+    if run.returncode != 0:
+        raise RuntimeError(f"git {' '.join(args)} failed: {run.stderr.strip()}")
+    return run.stdout
+
+
+def _clean_notebook(src: Path, dest: Path) -> None:
+    """Lessons go to students without outputs (they are committed that way; make sure)."""
+    import nbformat
+
+    nb = nbformat.read(src, as_version=4)
+    for cell in nb.cells:
+        if cell.cell_type == "code":
+            cell.outputs, cell.execution_count = [], None
+    nbformat.write(nb, dest)
+
+
+def publish_lessons(layout: Layout, langs: tuple[str, ...] = LANGS, message: str = "lessons") -> list[str]:
+    """Commit the current lessons of each language to its bare repository (nbgitpuller's source).
+
+    Returns the languages whose lessons changed. Students get the new commit on their next server
+    start, merged by nbgitpuller's rules: their own edits win, new files arrive."""
+    changed = []
+    for lang in langs:
+        bare = layout.lessons_repo(lang)
+        if not bare.exists():
+            _git("init", "-q", "--bare", "-b", "main", str(bare))
+        with tempfile.TemporaryDirectory(prefix="colorlab-lessons-") as tmp:
+            work = Path(tmp) / "w"
+            _git("clone", "-q", str(bare), str(work))
+            _git("checkout", "-q", "-B", "main", cwd=work)
+            for old in work.glob("*.ipynb"):
+                old.unlink()
+            for nb in lesson_notebooks(lang):
+                _clean_notebook(nb, work / nb.name)
+            _git("add", "-A", cwd=work)
+            if _git("status", "--porcelain", cwd=work).strip():
+                _git("commit", "-q", "-m", f"{message} ({lang})", cwd=work)
+                _git("push", "-q", "origin", "main", cwd=work)
+                changed.append(lang)
+        subprocess.run(["chmod", "-R", "a+rX", str(bare)], check=True)
+    return changed
+
+
+# --- install ------------------------------------------------------------------------------------
+
+STUDENT_NBGRADER = """\
+c = get_config()  # noqa: F821
+c.CourseDirectory.course_id = {course!r}
+c.Exchange.root = {exchange!r}
+c.Exchange.path_includes_course = False
+"""
+
+# Students: the Assignments tab only. The formgrader and the assignment-creation toolbar are off
+# (a convenience: what protects the course is that a student's Unix user cannot read it).
+STUDENT_SERVER = """\
+c = get_config()  # noqa: F821
+c.ServerApp.jpserver_extensions = {
+    "nbgrader.server_extensions.formgrader": False,
+    "nbgrader.server_extensions.course_list": False,
+    "nbgrader.server_extensions.assignment_list": True,
+    "nbgrader.server_extensions.validate_assignment": True,
+}
+"""
+STUDENT_PAGE = {"disabledExtensions": {"@jupyter/nbgrader:formgrader": True,
+                                       "@jupyter/nbgrader:create-assignment": True,
+                                       "@jupyter/nbgrader:course-list": True}}
+
+INSTRUCTOR_NBGRADER = STUDENT_NBGRADER + """\
+c.CourseDirectory.root = {course_root!r}
+c.CourseDirectory.source_directory = {source!r}
+"""
+
+
+def _course_config(layout: Layout) -> str:
+    """The hub course's nbgrader_config.py: the kit's grading config plus the exchange."""
+    base = (ROOT / "grading" / "nbgrader_config.py").read_text()
+    return base + f"""
+# --- the class hub: nbgrader's multi-user exchange ---
+c.Exchange.root = {str(layout.exchange)!r}
+c.Exchange.path_includes_course = False
+c.CourseDirectory.source_directory = {str(layout.source)!r}
+"""
+
+
+def install(root: str | Path = DEFAULT_ROOT, instructor: str = "instructor", env: str | None = None,
+            protect_checkout: bool = True) -> Layout:
+    """Set up a hub under `root`. `env` is the Python environment the student servers run in
+    (default: this one). Idempotent: a second run keeps the gradebook, submissions and homes."""
+    _need_root()
+    layout = Layout(root)
+    python = str(Path(env) / "bin" / "python") if env else sys.executable
+    layout.root.mkdir(parents=True, exist_ok=True)
+    os.chmod(layout.root, 0o755)
+    try:
+        gid = grp.getgrnam(INSTRUCTORS).gr_gid
+    except KeyError:
+        subprocess.run(["groupadd", "--system", INSTRUCTORS], check=True)
+        gid = grp.getgrnam(INSTRUCTORS).gr_gid
+    if _user_missing(instructor):
+        subprocess.run(["useradd", "--create-home", "--shell", "/bin/bash", instructor], check=True)
+    subprocess.run(["usermod", "-a", "-G", INSTRUCTORS, instructor], check=True)
+    os.chmod(pwd.getpwnam(instructor).pw_dir, 0o700)
+
+    # the exchange: nbgrader's release_assignment insists on rwx for all on its root (it chmods
+    # the root to 0777 otherwise, but compares only the 0o777 bits, so the sticky bit stays and
+    # nobody can rename the course folder away); inbound is created 2733 by nbgrader, plus sticky.
+    layout.exchange.mkdir(exist_ok=True)
+    os.chown(layout.exchange, 0, 0)
+    os.chmod(layout.exchange, 0o1777)
+    course_x = layout.exchange / COURSE_ID
+    for sub, mode in (("", 0o2755), ("outbound", 0o2755), ("inbound", 0o3733), ("feedback", 0o2711)):
+        d = course_x / sub if sub else course_x
+        d.mkdir(exist_ok=True)
+        os.chown(d, 0, gid)
+        os.chmod(d, mode)
+
+    # the course: masters, hidden tests, gradebook, submissions. root:instructors, 2770.
+    layout.course.mkdir(exist_ok=True)
+    shutil.copytree(ROOT / "exercises", layout.source, dirs_exist_ok=True)
+    (layout.course / "nbgrader_config.py").write_text(_course_config(layout))
+    _share_with_instructors(layout.course, gid)
+
+    # hub state (database, cookie secret): root only
+    layout.state.mkdir(exist_ok=True)
+    os.chmod(layout.state, 0o700)
+
+    # per-role Jupyter config the spawner points each server at (JUPYTER_CONFIG_PATH)
+    for cfg, nbg in ((layout.student_config, STUDENT_NBGRADER), (layout.instructor_config, INSTRUCTOR_NBGRADER)):
+        (cfg / "labconfig").mkdir(parents=True, exist_ok=True)
+        (cfg / "nbgrader_config.py").write_text(nbg.format(
+            course=COURSE_ID, exchange=str(layout.exchange), course_root=str(layout.course),
+            source=str(layout.source)))
+    (layout.student_config / "jupyter_server_config.py").write_text(STUDENT_SERVER)
+    (layout.student_config / "labconfig" / "page_config.json").write_text(json.dumps(STUDENT_PAGE, indent=1))
+    subprocess.run(["chmod", "-R", "a+rX", str(layout.root / "config")], check=True)
+
+    # the start script each server runs as its own user: pull lessons, then jupyterhub-singleuser
+    layout.bin.mkdir(exist_ok=True)
+    shutil.copy(HUB / "singleuser.py", layout.bin / "colorlab-singleuser")
+    os.chmod(layout.bin / "colorlab-singleuser", 0o755)
+
+    layout.content.mkdir(exist_ok=True)
+    os.chmod(layout.content, 0o755)
+    publish_lessons(layout)
+
+    settings = layout.settings() if layout.settings_file.exists() else {"students": {}}
+    settings.update({"instructor": instructor, "python": python, "course_id": COURSE_ID,
+                     "proxy": str(HUB / "proxy" / "node_modules" / ".bin" / "configurable-http-proxy")})
+    layout.save(settings)
+    if protect_checkout:
+        protect(ROOT)
+    return layout
+
+
+def protect(checkout: Path) -> list[Path]:
+    """The masters in this checkout must not be readable by students either: o-rwx on exercises/
+    and grading/ (the hub's own copy is in the course folder). Returns what it changed."""
+    changed = []
+    for sub in ("exercises", "grading"):
+        p = checkout / sub
+        if p.exists() and p.stat().st_mode & 0o007:
+            os.chmod(p, p.stat().st_mode & ~0o007)
+            changed.append(p)
+    return changed
+
+
+def _share_with_instructors(path: Path, gid: int) -> None:
+    """root:instructors, setgid dirs 2770 and files 0660: the instructor's formgrader may read and
+    write, students (not in the group) get nothing."""
+    for dirpath, dirs, files in os.walk(path):
+        os.chown(dirpath, 0, gid)
+        os.chmod(dirpath, 0o2770)
+        for f in files:
+            fp = os.path.join(dirpath, f)
+            os.chown(fp, 0, gid)
+            os.chmod(fp, 0o660)
+
+
+def _user_missing(name: str) -> bool:
+    try:
+        pwd.getpwnam(name)
+        return False
+    except KeyError:
+        return True
+
+
+# --- students -----------------------------------------------------------------------------------
+
+def add_students(layout: Layout, roster: list[tuple[str, str]]) -> list[str]:
+    """Unix accounts for a roster of (name, lang); homes 0700. Returns the names created."""
+    _need_root()
+    settings = layout.settings()
+    created = []
+    for name, lang in roster:
+        if lang not in LANGS:
+            raise ValueError(f"student {name}: language {lang!r} is not one of {', '.join(LANGS)}")
+        if not name.isascii() or not name.replace("-", "").replace("_", "").isalnum() or name[0].isdigit():
+            raise ValueError(f"student {name!r}: a Unix user name is letters, digits, - and _, "
+                             "starting with a letter")
+        if _user_missing(name):
+            subprocess.run(["useradd", "--create-home", "--shell", "/bin/bash", name], check=True)
+            created.append(name)
+        os.chmod(pwd.getpwnam(name).pw_dir, 0o700)
+        settings["students"][name] = lang
+    layout.save(settings)
+    return created
+
+
+def read_roster(path: str | Path) -> list[tuple[str, str]]:
+    rows = []
+    with open(path, newline="") as f:
+        for row in csv.reader(f):
+            if not row or row[0].startswith("#") or row[0] == "name":
+                continue
+            rows.append((row[0].strip(), (row[1].strip() if len(row) > 1 else "en") or "en"))
+    return rows
+
+
+# --- the instructor's round trip ----------------------------------------------------------------
+
+def _exchange(layout: Layout, *args: str, timeout: float = 600) -> str:
+    """nbgrader's exchange commands, run in the course folder with the course's config, as root
+    with umask 007 so what they write stays root:instructors and unreadable to students."""
+    from colorlab_grading import Course
+
+    course = Course(layout.course, layout.source)
+    old = os.umask(0o007)
+    try:
+        run = course.nbgrader(*args, timeout=timeout)
+    finally:
+        os.umask(old)
+    if run.returncode != 0:
+        raise RuntimeError(f"nbgrader {' '.join(args)} failed:\n{run.stdout}{run.stderr}")
+    return run.stdout + run.stderr
+
+
+def instructor(layout: Layout, action: str, assignment: str, jobs: int = 2) -> str:
+    """release / collect / autograde / feedback through the exchange."""
+    _need_root()
+    import colorlab_grading as grading
+
+    course = grading.Course(layout.course, layout.source)
+    gid = grp.getgrnam(INSTRUCTORS).gr_gid
+    old = os.umask(0o007)
+    try:
+        if action == "release":
+            grading.release(course, [assignment])
+            out = _exchange(layout, "release_assignment", assignment, "--force")
+            # released copies are for students: readable by all, in the exchange only
+        elif action == "collect":
+            out = _exchange(layout, "collect", assignment, "--update")
+        elif action == "autograde":
+            out = grading.summary(grading.autograde(course, assignment, jobs=jobs, progress=lambda s: None))
+        elif action == "feedback":
+            grading.feedback(course, assignment)
+            out = _exchange(layout, "release_feedback", assignment)
+        else:
+            raise ValueError(f"unknown action {action!r}: release, collect, autograde or feedback")
+    finally:
+        os.umask(old)
+    _share_with_instructors(layout.course, gid)
+    return out
+
+
+# --- command line -------------------------------------------------------------------------------
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(prog="./kit hub", description=__doc__,
+                                formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--root", default=str(DEFAULT_ROOT), help="the hub's folder (default %(default)s)")
+    sub = p.add_subparsers(dest="cmd", required=True)
+    s = sub.add_parser("install")
+    s.add_argument("--instructor", default="instructor", help="the instructor's Unix user (created)")
+    s.add_argument("--env", help="Python environment for the servers (default: the kit's .venv)")
+    s = sub.add_parser("add-students")
+    s.add_argument("roster", help="CSV: name,lang (lang en or ko; default en)")
+    sub.add_parser("start")
+    sub.add_parser("update-lessons")
+    for action in ("release", "collect", "autograde", "feedback"):
+        s = sub.add_parser(action)
+        s.add_argument("assignment")
+        s.add_argument("--jobs", type=int, default=2)
+    args = p.parse_args(argv)
+    layout = Layout(args.root)
+    try:
+        if args.cmd == "install":
+            install(layout.root, args.instructor, args.env)
+            print(f"hub installed in {layout.root}; next: ./kit hub add-students roster.csv, ./kit hub start")
+        elif args.cmd == "add-students":
+            made = add_students(layout, read_roster(args.roster))
+            print(f"{len(made)} new account(s): {', '.join(made) or '-'}")
+        elif args.cmd == "update-lessons":
+            print(f"updated: {', '.join(publish_lessons(layout, message='update')) or 'nothing changed'}")
+        elif args.cmd == "start":
+            _need_root()
+            os.environ["COLORLAB_HUB_ROOT"] = str(layout.root)
+            os.chdir(layout.state)
+            os.execv(sys.executable, [sys.executable, "-m", "jupyterhub", "-f", str(HUB / "jupyterhub_config.py")])
+        else:
+            print(instructor(layout, args.cmd, args.assignment, args.jobs))
+    except (ValueError, RuntimeError, FileNotFoundError) as exc:
+        print(f"colorlab hub {args.cmd}: error: {exc}", file=sys.stderr)
+        return 2
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

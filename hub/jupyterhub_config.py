@@ -1,0 +1,106 @@
+"""JupyterHub for a colorlab class on one server. Started by `./kit hub start` (as root).
+
+Reads the hub's folder from COLORLAB_HUB_ROOT (made by `./kit hub install`) and, from the
+environment:
+    COLORLAB_HUB_IP / COLORLAB_HUB_PORT    where the proxy listens (default 127.0.0.1:8000)
+    COLORLAB_HUB_SSL_CERT / _SSL_KEY       TLS for a real host (both, or neither)
+    COLORLAB_HUB_AUTH                      native (default: NativeAuthenticator, the instructor
+                                           approves each sign-up) or shared (one class password
+                                           from COLORLAB_HUB_PASSWORD; tests and a first trial)
+    COLORLAB_HUB_MEM / COLORLAB_HUB_CPU    per-student limits (default 1G and 1.0 CPU)
+    COLORLAB_HUB_CULL                      idle servers stop after this many seconds (default 3600)
+"""
+
+import json
+import os
+import sys
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from spawner import ClassSpawner  # noqa: E402
+
+c = get_config()  # noqa: F821 - provided by JupyterHub
+
+root = Path(os.environ.get("COLORLAB_HUB_ROOT", "/srv/colorlab-hub"))
+settings = json.loads((root / "hub.json").read_text())
+students: dict[str, str] = settings["students"]            # name -> lesson language
+instructor: str = settings["instructor"]
+python: str = settings["python"]
+state = root / "state"
+
+# --- network: 127.0.0.1 unless told otherwise; TLS on a real host -------------------------------
+c.JupyterHub.ip = os.environ.get("COLORLAB_HUB_IP", "127.0.0.1")
+c.JupyterHub.port = int(os.environ.get("COLORLAB_HUB_PORT", "8000"))
+c.JupyterHub.hub_ip = "127.0.0.1"
+c.JupyterHub.hub_port = int(os.environ.get("COLORLAB_HUB_API_PORT", "8081"))
+c.ConfigurableHTTPProxy.api_url = f"http://127.0.0.1:{os.environ.get('COLORLAB_HUB_PROXY_API_PORT', '8001')}"
+c.ConfigurableHTTPProxy.command = [settings["proxy"]]
+if os.environ.get("COLORLAB_HUB_SSL_CERT"):
+    c.JupyterHub.ssl_cert = os.environ["COLORLAB_HUB_SSL_CERT"]
+    c.JupyterHub.ssl_key = os.environ["COLORLAB_HUB_SSL_KEY"]
+c.JupyterHub.db_url = f"sqlite:///{state / 'jupyterhub.sqlite'}"
+c.JupyterHub.cookie_secret_file = str(state / "jupyterhub_cookie_secret")
+c.JupyterHub.pid_file = str(state / "jupyterhub.pid")
+
+# --- who may log in ----------------------------------------------------------------------------
+c.Authenticator.allowed_users = set(students) | {instructor}
+c.Authenticator.admin_users = {instructor}
+auth = os.environ.get("COLORLAB_HUB_AUTH", "native")
+if auth == "shared":
+    c.JupyterHub.authenticator_class = "shared-password"
+    c.SharedPasswordAuthenticator.user_password = os.environ["COLORLAB_HUB_PASSWORD"]
+elif auth == "native":
+    c.JupyterHub.authenticator_class = "native"
+    c.NativeAuthenticator.open_signup = False            # the instructor approves at /hub/authorize
+    c.NativeAuthenticator.minimum_password_length = 10
+    c.NativeAuthenticator.check_common_password = True
+    c.NativeAuthenticator.allowed_failed_logins = 5
+    c.NativeAuthenticator.seconds_before_next_try = 60
+else:
+    raise ValueError(f"COLORLAB_HUB_AUTH={auth!r}: use 'native' (a class) or 'shared' (a trial)")
+
+# --- each server: the student's own Unix user, limits, lessons, the right nbgrader tabs ----------
+c.JupyterHub.spawner_class = ClassSpawner
+c.Spawner.cmd = [python, str(root / "bin" / "colorlab-singleuser")]
+c.Spawner.default_url = "/lab"
+c.Spawner.notebook_dir = "~"
+c.Spawner.mem_limit = os.environ.get("COLORLAB_HUB_MEM", "1G")
+c.Spawner.cpu_limit = float(os.environ.get("COLORLAB_HUB_CPU", "1.0"))
+c.Spawner.start_timeout = int(os.environ.get("COLORLAB_HUB_START_TIMEOUT", "120"))
+c.Spawner.http_timeout = int(os.environ.get("COLORLAB_HUB_START_TIMEOUT", "120"))
+c.Spawner.env_keep = ["LANG", "LC_ALL", "MPLBACKEND"]
+venv_bin = str(Path(python).parent)
+
+
+def _environment(spawner) -> dict:
+    name = spawner.user.name
+    role = "instructor" if name == instructor else "student"
+    lang = students.get(name, "en")
+    return {
+        "PATH": f"{venv_bin}:/usr/local/bin:/usr/bin:/bin",
+        "JUPYTER_CONFIG_PATH": str(root / "config" / role),
+        "COLORLAB_LANG": lang,
+        "COLORLAB_LESSONS_REPO": str(root / "content" / f"lessons-{lang}.git"),
+    }
+
+
+c.Spawner.environment = {}
+
+
+def _pre_spawn(spawner) -> None:
+    spawner.environment = _environment(spawner)
+
+
+c.Spawner.pre_spawn_hook = _pre_spawn
+
+# --- idle culling ------------------------------------------------------------------------------
+c.JupyterHub.load_roles = [{
+    "name": "idle-culler",
+    "scopes": ["list:users", "read:users:activity", "read:servers", "delete:servers"],
+    "services": ["idle-culler"],
+}]
+c.JupyterHub.services = [{
+    "name": "idle-culler",
+    "command": [sys.executable, "-m", "jupyterhub_idle_culler",
+                f"--timeout={int(os.environ.get('COLORLAB_HUB_CULL', '3600'))}", "--cull-every=60"],
+}]
