@@ -27,27 +27,13 @@ import sys
 import tempfile
 from pathlib import Path
 
+from colorlab.tools.lessons import LANGS, lesson_notebooks
+
 HUB = Path(__file__).resolve().parent
 ROOT = HUB.parent                             # the kit's checkout
 DEFAULT_ROOT = Path(os.environ.get("COLORLAB_HUB_ROOT", "/srv/colorlab-hub"))
 COURSE_ID = "colorlab"
 INSTRUCTORS = "colorlab-instructors"          # Unix group that may read and grade the course
-LANGS = ("en", "ko")
-
-
-# --- the one coupling to the lessons: which notebooks a language has ----------------------------
-
-def lesson_notebooks(lang: str, notebooks: Path = ROOT / "notebooks") -> list[Path]:
-    """The lesson notebooks for `lang`, falling back to English where that language has none.
-
-    English lessons are notebooks/NN_*.ipynb; another language's are notebooks/<lang>/NN_*.ipynb
-    (the layout the Korean lessons are generated into). This is the only place that knows it."""
-    english = sorted(notebooks.glob("[0-9][0-9]_*.ipynb"))
-    if lang == "en":
-        return english
-    own = {p.name: p for p in sorted((notebooks / lang).glob("[0-9][0-9]_*.ipynb"))}
-    return [own.get(p.name, p) for p in english] + [p for n, p in own.items()
-                                                    if n not in {e.name for e in english}]
 
 
 # --- layout -------------------------------------------------------------------------------------
@@ -103,7 +89,8 @@ def _clean_notebook(src: Path, dest: Path) -> None:
     nbformat.write(nb, dest)
 
 
-def publish_lessons(layout: Layout, langs: tuple[str, ...] = LANGS, message: str = "lessons") -> list[str]:
+def publish_lessons(layout: Layout, langs: tuple[str, ...] = LANGS, message: str = "lessons",
+                    notebooks: Path = ROOT / "notebooks") -> list[str]:
     """Commit the current lessons of each language to its bare repository (nbgitpuller's source).
 
     Returns the languages whose lessons changed. Students get the new commit on their next server
@@ -119,7 +106,7 @@ def publish_lessons(layout: Layout, langs: tuple[str, ...] = LANGS, message: str
             _git("checkout", "-q", "-B", "main", cwd=work)
             for old in work.glob("*.ipynb"):
                 old.unlink()
-            for nb in lesson_notebooks(lang):
+            for nb in lesson_notebooks(lang, notebooks):
                 _clean_notebook(nb, work / nb.name)
             _git("add", "-A", cwd=work)
             if _git("status", "--porcelain", cwd=work).strip():
@@ -231,6 +218,9 @@ def install(root: str | Path = DEFAULT_ROOT, instructor: str = "instructor", env
     layout.content.mkdir(exist_ok=True)
     os.chmod(layout.content, 0o755)
     publish_lessons(layout)
+    safe = "".join(f"\tdirectory = {layout.lessons_repo(lang)}\n" for lang in LANGS)
+    (layout.root / "config" / "gitconfig").write_text(f"[safe]\n{safe}")
+    os.chmod(layout.root / "config" / "gitconfig", 0o644)
 
     settings = layout.settings() if layout.settings_file.exists() else {"students": {}}
     settings.update({"instructor": instructor, "python": python, "course_id": COURSE_ID,
@@ -256,7 +246,7 @@ def protect(checkout: Path) -> list[Path]:
 def _share_with_instructors(path: Path, gid: int) -> None:
     """root:instructors, setgid dirs 2770 and files 0660: the instructor's formgrader may read and
     write, students (not in the group) get nothing."""
-    for dirpath, dirs, files in os.walk(path):
+    for dirpath, _dirs, files in os.walk(path):
         os.chown(dirpath, 0, gid)
         os.chmod(dirpath, 0o2770)
         for f in files:

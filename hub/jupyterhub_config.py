@@ -81,6 +81,7 @@ def _environment(spawner) -> dict:
         "JUPYTER_CONFIG_PATH": str(root / "config" / role),
         "COLORLAB_LANG": lang,
         "COLORLAB_LESSONS_REPO": str(root / "content" / f"lessons-{lang}.git"),
+        "COLORLAB_HUB_GITCONFIG": str(root / "config" / "gitconfig"),
     }
 
 
@@ -104,3 +105,12 @@ c.JupyterHub.services = [{
     "command": [sys.executable, "-m", "jupyterhub_idle_culler",
                 f"--timeout={int(os.environ.get('COLORLAB_HUB_CULL', '3600'))}", "--cull-every=60"],
 }]
+
+# --- an API token for scripts (the end-to-end test, the capacity benchmark), only when given ----
+if os.environ.get("COLORLAB_HUB_ADMIN_TOKEN"):
+    c.JupyterHub.services.append({"name": "colorlab-admin", "api_token": os.environ["COLORLAB_HUB_ADMIN_TOKEN"]})
+    c.JupyterHub.load_roles.append({
+        "name": "colorlab-admin",
+        "scopes": ["admin:users", "admin:servers", "access:servers", "list:users", "read:users"],
+        "services": ["colorlab-admin"],
+    })

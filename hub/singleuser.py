@@ -12,17 +12,26 @@ import sys
 
 repo = os.environ.get("COLORLAB_LESSONS_REPO")
 if repo:
-    # the lesson repository belongs to root; git refuses other owners' repositories by default
-    os.environ.update(GIT_CONFIG_COUNT="1", GIT_CONFIG_KEY_0="safe.directory", GIT_CONFIG_VALUE_0="*")
+    # the lesson repository belongs to root and git refuses other owners' repositories; the hub's
+    # gitconfig names it safe (only for the pull: `-c` and GIT_CONFIG_COUNT do not reach a local
+    # clone's upload-pack, a global config does)
+    saved = os.environ.get("GIT_CONFIG_GLOBAL")
+    os.environ["GIT_CONFIG_GLOBAL"] = os.environ.get("COLORLAB_HUB_GITCONFIG", "/dev/null")
     try:
         from nbgitpuller.pull import GitPuller
 
         target = os.path.join(os.path.expanduser("~"), "lessons")
-        for line in GitPuller(repo, target, branch="main", depth=1).pull():
-            pass
+        for _line in GitPuller(f"file://{repo}", target, branch="main", depth=1).pull():
+            pass                                      # git's progress lines; nothing to show
         print(f"[colorlab] lessons up to date in {target}", file=sys.stderr)
     except Exception as exc:  # the server must start even if the pull fails
         print(f"[colorlab] could not update the lessons ({type(exc).__name__}: {exc}); "
               "starting with what is there", file=sys.stderr)
+    if saved is None:
+        os.environ.pop("GIT_CONFIG_GLOBAL", None)
+    else:
+        os.environ["GIT_CONFIG_GLOBAL"] = saved
 
+if sys.argv[1:] == ["--pull-only"]:
+    sys.exit(0)
 os.execv(sys.executable, [sys.executable, "-m", "jupyterhub.singleuser", *sys.argv[1:]])

@@ -1,0 +1,182 @@
+"""A throw-away class hub for the hub test and the capacity benchmark: real Unix users (a random
+prefix, removed afterwards), a hub folder under /var/tmp, JupyterHub on 127.0.0.1 ports.
+
+Needs root, useradd, Debian's nodejs (the proxy in hub/proxy/node_modules) and .venv-hub (built
+by ./kit from a system Python every user may run). `missing()` says what is absent.
+"""
+
+from __future__ import annotations
+
+import grp
+import os
+import pwd
+import secrets
+import shutil
+import signal
+import socket
+import stat
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import requests
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / "hub"))
+import classhub  # noqa: E402
+import spawner  # noqa: E402
+
+HUB_ENV = ROOT / ".venv-hub"
+PROXY = ROOT / "hub" / "proxy" / "node_modules" / ".bin" / "configurable-http-proxy"
+
+
+def missing() -> str | None:
+    if os.geteuid() != 0:
+        return "the class hub test needs root (it creates Unix users)"
+    for tool in ("useradd", "userdel", "git"):
+        if not shutil.which(tool):
+            return f"no {tool} here"
+    if not PROXY.exists() or not shutil.which("node"):
+        return "configurable-http-proxy is not installed (apt install nodejs npm; ./kit installs it)"
+    if not (HUB_ENV / "bin" / "python").exists():
+        return ".venv-hub is missing (./kit test builds it from a system Python)"
+    return None
+
+
+def free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+class Hub:
+    """install -> add students -> start; `close()` undoes all of it (users, homes, cgroups, modes)."""
+
+    def __init__(self, n_students: int, langs: tuple[str, ...] = ("en",), mem: str = "1G", cpu: float = 1.0):
+        self.prefix = "clh" + secrets.token_hex(2)
+        self.students = [f"{self.prefix}s{i}" for i in range(n_students)]
+        self.instructor = f"{self.prefix}t"
+        self.password = secrets.token_urlsafe(12)
+        self.token = secrets.token_hex(32)
+        self.dir = Path(tempfile.mkdtemp(prefix="colorlab-hub-", dir="/var/tmp"))
+        self.saved_modes = {p: p.stat().st_mode for p in (ROOT / "exercises", ROOT / "grading")}
+        self.proc: subprocess.Popen | None = None
+        self.users = [self.instructor]
+        try:
+            self.layout = classhub.install(self.dir, self.instructor, env=str(HUB_ENV))
+            classhub.add_students(self.layout, [(s, langs[i % len(langs)]) for i, s in enumerate(self.students)])
+            self.users += self.students
+            self.port = free_port()
+            self.url = f"http://127.0.0.1:{self.port}"
+            env = {**os.environ, "COLORLAB_HUB_AUTH": "shared", "COLORLAB_HUB_PASSWORD": self.password,
+                   "COLORLAB_HUB_PORT": str(self.port), "COLORLAB_HUB_API_PORT": str(free_port()),
+                   "COLORLAB_HUB_PROXY_API_PORT": str(free_port()), "COLORLAB_HUB_ADMIN_TOKEN": self.token,
+                   "COLORLAB_HUB_MEM": mem, "COLORLAB_HUB_CPU": str(cpu), "MPLBACKEND": "Agg"}
+            self.log_path = self.dir / "hub.log"
+            self.log = open(self.log_path, "w")
+            self.proc = subprocess.Popen([sys.executable, str(ROOT / "hub" / "classhub.py"), "--root",
+                                          str(self.dir), "start"], env=env, stdout=self.log,
+                                         stderr=subprocess.STDOUT, start_new_session=True)
+            self.wait(lambda: self.api("GET", "/").status_code == 200, 90, "the hub did not start")
+        except BaseException:
+            self.close()
+            raise
+
+    # --- the hub's REST API, as the admin service ---
+    def api(self, method: str, path: str, **kw) -> requests.Response:
+        return requests.request(method, f"{self.url}/hub/api{path}", timeout=30,
+                                headers={"Authorization": f"token {self.token}"}, **kw)
+
+    def wait(self, ok, seconds: float, what: str) -> None:
+        deadline = time.monotonic() + seconds
+        while True:
+            try:
+                if ok():
+                    return
+            except requests.RequestException:
+                pass
+            if (self.proc is not None and self.proc.poll() is not None) or time.monotonic() > deadline:
+                raise AssertionError(f"{what}; hub log:\n{self.tail()}")
+            time.sleep(0.5)
+
+    def tail(self, n: int = 4000) -> str:
+        try:
+            return self.log_path.read_text()[-n:]
+        except OSError:
+            return "(no log)"
+
+    def spawn(self, user: str, seconds: float = 180) -> None:
+        r = self.api("POST", f"/users/{user}/server")
+        assert r.status_code in (201, 202), r.text
+        self.wait(lambda: self.api("GET", f"/users/{user}").json().get("server"), seconds,
+                  f"{user}'s server did not start")
+
+    def server_pid(self, user: str) -> int:
+        for p in Path("/proc").iterdir():
+            if p.name.isdigit():
+                try:
+                    if p.stat().st_uid == pwd.getpwnam(user).pw_uid and b"singleuser" in (p / "cmdline").read_bytes():
+                        return int(p.name)
+                except OSError:
+                    continue
+        raise AssertionError(f"no server process of {user}")
+
+    # --- running things as a student's Unix user ---
+    def as_user(self, user: str, *cmd: str, timeout: float = 300, config: str = "student") -> subprocess.CompletedProcess:
+        pw = pwd.getpwnam(user)
+        env = {"HOME": pw.pw_dir, "USER": user, "PATH": f"{HUB_ENV / 'bin'}:/usr/bin:/bin", "LANG": "C.UTF-8",
+               "JUPYTER_CONFIG_PATH": str(self.layout.root / "config" / config), "MPLBACKEND": "Agg"}
+        return subprocess.run(list(cmd), user=pw.pw_uid, group=pw.pw_gid, extra_groups=[], cwd=pw.pw_dir,
+                              env=env, capture_output=True, text=True, timeout=timeout)
+
+    def py_as(self, user: str, code: str, timeout: float = 300) -> subprocess.CompletedProcess:
+        return self.as_user(user, str(HUB_ENV / "bin" / "python"), "-c", code, timeout=timeout)
+
+    def close(self) -> None:
+        if self.proc is not None and self.proc.poll() is None:
+            self.proc.send_signal(signal.SIGTERM)            # the hub stops its servers and the proxy
+            try:
+                self.proc.wait(timeout=60)
+            except subprocess.TimeoutExpired:
+                os.killpg(self.proc.pid, signal.SIGKILL)
+                self.proc.wait(timeout=10)
+        for user in self.users:
+            _kill_processes_of(user)
+            subprocess.run(["userdel", "--remove", user], capture_output=True)
+            spawner.release_limits(spawner.cgroup_dirs(user))
+        print(f"--- hub log (last lines) ---\n{self.tail(6000)}")   # shown by pytest on failure
+        for p, mode in self.saved_modes.items():
+            os.chmod(p, stat.S_IMODE(mode))
+        shutil.rmtree(self.dir, ignore_errors=True)
+        try:
+            grp.getgrnam(classhub.INSTRUCTORS)
+            if not grp.getgrnam(classhub.INSTRUCTORS).gr_mem:
+                subprocess.run(["groupdel", classhub.INSTRUCTORS], capture_output=True)
+        except KeyError:
+            pass
+
+
+def _kill_processes_of(user: str) -> None:
+    """Processes this test started as its own temporary user, killed by pid."""
+    try:
+        uid = pwd.getpwnam(user).pw_uid
+    except KeyError:
+        return
+    for _ in range(20):
+        pids = []
+        for p in Path("/proc").iterdir():
+            try:
+                if p.name.isdigit() and p.stat().st_uid == uid:
+                    pids.append(int(p.name))
+            except OSError:
+                continue
+        if not pids:
+            return
+        for pid in pids:
+            try:
+                os.kill(pid, signal.SIGKILL)
+            except OSError:
+                pass
+        time.sleep(0.2)
