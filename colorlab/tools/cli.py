@@ -187,12 +187,12 @@ def cmd_replay(args: argparse.Namespace) -> int:
 
 
 def cmd_grade(args: argparse.Namespace) -> int:
-    import colorlab_grading as grading
-    if args.action == "check":
+    if args.action == "check":          # the students' command: works without the grader
         from ..classroom.checkwork import check_my_work
 
         results = check_my_work(args.target)
         return 0 if results and all(r.passed for r in results) else 1
+    import colorlab_grading as grading
     course = grading.course_at(args.course) if args.course else grading.Course()
     if args.action == "release":
         for p in grading.release(course, args.target.split(",")):
@@ -213,6 +213,25 @@ def cmd_grade(args: argparse.Namespace) -> int:
         print(f"feedback in {grading.feedback(course, args.target)}")
     elif args.action == "export":
         print(f"wrote {grading.export(course, args.target or 'grades.csv')}")
+    return 0
+
+
+def cmd_bundle(args: argparse.Namespace) -> int:
+    import tempfile
+
+    from .bundle import build
+
+    release = None
+    with tempfile.TemporaryDirectory(prefix="colorlab-bundle-") as tmp:
+        if args.assignments != "none":
+            import colorlab_grading as grading      # the instructor's side: release, then hand out
+
+            course = grading.course_at(tmp)
+            names = (sorted(p.name for p in course.exercises.iterdir() if p.is_dir())
+                     if args.assignments == "all" else args.assignments.split(","))
+            grading.release(course, names)
+            release = course.root / "release"
+        print(f"wrote {build(args.out, release)}")
     return 0
 
 
@@ -287,6 +306,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--sandbox", choices=["auto", "on", "off"], default="auto",
                    help="run student code under bubblewrap (auto: when bwrap works)")
     p.set_defaults(func=cmd_grade)
+
+    p = sub.add_parser("bundle", help="the student bundle: lessons, released assignments, the library; "
+                                      "no masters, no grader")
+    p.add_argument("out", help="folder to write (and OUT.zip beside it)")
+    p.add_argument("--assignments", default="all", help="a,b released into it; 'all' (default) or 'none'")
+    p.set_defaults(func=cmd_bundle)
 
     p = sub.add_parser("bench", help="per-frame time of Follower.step vs the lecture's callback")
     p.add_argument("--repeats", type=int, default=5)
