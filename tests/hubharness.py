@@ -124,10 +124,15 @@ class Hub:
         raise AssertionError(f"no server process of {user}")
 
     # --- running things as a student's Unix user ---
-    def as_user(self, user: str, *cmd: str, timeout: float = 300, config: str = "student") -> subprocess.CompletedProcess:
+    def as_user(self, user: str, *cmd: str, timeout: float = 300, config: str = "student",
+                env: dict | None = None) -> subprocess.CompletedProcess:
+        """`cmd` as `user` (uid, gid, no other groups), with the environment the hub gives them."""
         pw = pwd.getpwnam(user)
+        lang = self.layout.settings()["students"].get(user, "en")
         env = {"HOME": pw.pw_dir, "USER": user, "PATH": f"{HUB_ENV / 'bin'}:/usr/bin:/bin", "LANG": "C.UTF-8",
-               "JUPYTER_CONFIG_PATH": str(self.layout.root / "config" / config), "MPLBACKEND": "Agg"}
+               "JUPYTER_CONFIG_PATH": str(self.layout.root / "config" / config), "MPLBACKEND": "Agg",
+               "COLORLAB_LESSONS_REPO": str(self.layout.lessons_repo(lang)),
+               "COLORLAB_HUB_GITCONFIG": str(self.layout.root / "config" / "gitconfig"), **(env or {})}
         return subprocess.run(list(cmd), user=pw.pw_uid, group=pw.pw_gid, extra_groups=[], cwd=pw.pw_dir,
                               env=env, capture_output=True, text=True, timeout=timeout)
 

@@ -179,6 +179,63 @@ def test_class_round_trip(hub, tmp_path):
     # it holds no answers); the bundle leaves it out - tests/test_bundle.py
 
 
+def test_lesson_updates_keep_the_students_edits(hub, tmp_path):
+    """nbgitpuller's rules: a changed lesson and a new one arrive, the student's own edit stays."""
+    s = hub.students[2]
+    pull = [str(hubharness.HUB_ENV / "bin" / "python"), str(hub.layout.bin / "colorlab-singleuser"), "--pull-only"]
+    run = hub.as_user(s, *pull)
+    assert run.returncode == 0 and "lessons up to date" in run.stderr, run.stderr
+    mine = Path(f"/home/{s}/lessons/01_hsv.ipynb")
+    nb = json.loads(mine.read_text())
+    nb["cells"].append({"cell_type": "markdown", "metadata": {}, "source": "my own notes on hue"})
+    run = hub.py_as(s, f"open({str(mine)!r}, 'w').write({json.dumps(nb)!r})")
+    assert run.returncode == 0, run.stderr
+    new = tmp_path / "notebooks"
+    new.mkdir()
+    for src in (ROOT / "notebooks").glob("*.ipynb"):
+        shutil.copy(src, new)
+    changed = json.loads((new / "02_masks.ipynb").read_text())
+    changed["cells"].insert(0, {"cell_type": "markdown", "metadata": {}, "source": "updated by the instructor"})
+    (new / "02_masks.ipynb").write_text(json.dumps(changed))
+    shutil.copy(new / "00_setup_and_images.ipynb", new / "09_extra.ipynb")
+    assert hubharness.classhub.publish_lessons(hub.layout, ("en",), "update", notebooks=new) == ["en"]
+    run = hub.as_user(s, *pull)
+    assert run.returncode == 0 and "lessons up to date" in run.stderr, run.stderr
+    home = Path(f"/home/{s}/lessons")
+    assert "my own notes on hue" in (home / "01_hsv.ipynb").read_text()
+    assert "updated by the instructor" in (home / "02_masks.ipynb").read_text()
+    assert (home / "09_extra.ipynb").exists()
+
+
+def test_memory_and_cpu_limits_hold(hub):
+    """The cgroup a student's server is put in (hub/spawner.py) really stops a memory hog and
+    caps CPU: 200 MB limit, 0.5 CPU, a process run as the student inside it."""
+    user = hub.students[0]
+    probe = f"{user}-probe"
+    dirs = hubharness.spawner.apply_limits(probe, 200 * 2**20, 0.5)
+    if not dirs:
+        pytest.skip("no writable cgroup here: limits are not enforced (the hub logs it)")
+    try:
+        join = "; ".join(f"echo $$ > {d / 'cgroup.procs'}" for d in dirs)
+
+        def inside(code: str) -> subprocess.CompletedProcess:
+            return subprocess.run(["sh", "-c", f'{join}; exec runuser -u {user} -- "$0" -c "$1"',
+                                   str(hubharness.HUB_ENV / "bin" / "python"), code],
+                                  capture_output=True, text=True, timeout=120)
+
+        small = inside("b = bytearray(50 * 2**20); print('ok')")
+        assert small.returncode == 0 and "ok" in small.stdout, small.stderr
+        big = inside("b = bytearray(400 * 2**20); print('ok')")
+        assert big.returncode != 0 and "ok" not in big.stdout        # killed by the kernel (OOM)
+        if any((d / "cpu.cfs_quota_us").exists() or (d / "cpu.max").exists() for d in dirs):
+            spin = inside("import time, os\nt = time.monotonic()\nwhile time.monotonic() - t < 3: pass\n"
+                          "u = os.times(); print((u.user + u.system) / (time.monotonic() - t))")
+            assert spin.returncode == 0, spin.stderr
+            assert float(spin.stdout) < 0.7, spin.stdout              # at most half a CPU, plus slack
+    finally:
+        hubharness.spawner.release_limits(dirs)
+
+
 def _browser_student(hub, user: str, tmp_path: Path) -> None:
     if not Path(CHROMIUM).exists():
         pytest.skip("Debian's chromium is not installed (apt install chromium); .ci/run installs it")
