@@ -139,7 +139,7 @@ class Hub:
     def py_as(self, user: str, code: str, timeout: float = 300) -> subprocess.CompletedProcess:
         return self.as_user(user, str(HUB_ENV / "bin" / "python"), "-c", code, timeout=timeout)
 
-    def close(self) -> None:
+    def close(self, show_log: bool = True) -> None:
         if self.proc is not None and self.proc.poll() is None:
             self.proc.send_signal(signal.SIGTERM)            # the hub stops its servers and the proxy
             try:
@@ -151,7 +151,8 @@ class Hub:
             _kill_processes_of(user)
             subprocess.run(["userdel", "--remove", user], capture_output=True)
             spawner.release_limits(spawner.cgroup_dirs(user))
-        print(f"--- hub log (last lines) ---\n{self.tail(6000)}")   # shown by pytest on failure
+        if show_log:
+            print(f"--- hub log (last lines) ---\n{self.tail(6000)}")   # pytest shows it on failure
         for p, mode in self.saved_modes.items():
             os.chmod(p, stat.S_IMODE(mode))
         shutil.rmtree(self.dir, ignore_errors=True)
