@@ -62,12 +62,29 @@ async def run_cells(hub, user: str, cells: list[str], timeout: float = 300) -> f
     t0 = time.monotonic()
     for code in cells:
         msg_id = uuid.uuid4().hex
-        ws.write_message(json.dumps({
-            "header": {"msg_id": msg_id, "msg_type": "execute_request", "username": user, "session": kid,
-                       "version": "5.3"},
-            "parent_header": {}, "metadata": {}, "channel": "shell",
-            "content": {"code": code, "silent": False, "store_history": True, "user_expressions": {},
-                        "allow_stdin": False}}))
+        ws.write_message(
+            json.dumps(
+                {
+                    "header": {
+                        "msg_id": msg_id,
+                        "msg_type": "execute_request",
+                        "username": user,
+                        "session": kid,
+                        "version": "5.3",
+                    },
+                    "parent_header": {},
+                    "metadata": {},
+                    "channel": "shell",
+                    "content": {
+                        "code": code,
+                        "silent": False,
+                        "store_history": True,
+                        "user_expressions": {},
+                        "allow_stdin": False,
+                    },
+                }
+            )
+        )
         deadline = time.monotonic() + timeout
         while True:
             raw = await asyncio.wait_for(ws.read_message(), max(1.0, deadline - time.monotonic()))
@@ -99,7 +116,9 @@ def main(n: int = 8) -> int:
     hub = hubharness.Hub(n, mem="2G", cpu=1.0)
 
     def api_raw(method, url, **kw):
-        return requests.request(method, url, headers={"Authorization": f"token {hub.token}"}, timeout=60, **kw)
+        return requests.request(
+            method, url, headers={"Authorization": f"token {hub.token}"}, timeout=60, **kw
+        )
 
     hub.api_raw = api_raw
     try:
@@ -110,7 +129,7 @@ def main(n: int = 8) -> int:
         spawn = []
         t_all = time.monotonic()
         starts = {}
-        for s in hub.students:                  # all requested at once, as a class arriving
+        for s in hub.students:  # all requested at once, as a class arriving
             starts[s] = time.monotonic()
             r = hub.api("POST", f"/users/{s}/server")
             assert r.status_code in (201, 202), r.text
@@ -140,15 +159,26 @@ def main(n: int = 8) -> int:
         total = os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
         per = pct(mem, 0.95)
         fits = int((total - hub_pss - 2 * 2**30) // per)
-        print(f"hub capacity: {n} students, lesson 01's first {len(cells)} code cells each "
-              f"({os.cpu_count()} cores, {total / 2**30:.1f} GiB, load average {os.getloadavg()[0]:.1f})")
-        print(f"  spawn (REST request -> server ready): p50 {statistics.median(spawn):.1f} s, "
-              f"p95 {pct(spawn, 0.95):.1f} s, all {n} up in {all_up:.1f} s")
-        print(f"  cells: p50 {statistics.median(ran):.1f} s per student, {cells_wall:.1f} s for the class at once")
-        print(f"  memory per student (PSS, server + kernel): p50 {statistics.median(mem) / 2**20:.0f} MiB, "
-              f"p95 {per / 2**20:.0f} MiB; hub + proxy {hub_pss / 2**20:.0f} MiB")
-        print(f"  => this machine holds about {fits} students by memory (2 GiB kept for the system); "
-              f"CPU: {os.cpu_count()} cores run {os.cpu_count()} busy kernels at full speed")
+        print(
+            f"hub capacity: {n} students, lesson 01's first {len(cells)} code cells each "
+            f"({os.cpu_count()} cores, {total / 2**30:.1f} GiB, load average {os.getloadavg()[0]:.1f})"
+        )
+        print(
+            f"  spawn (REST request -> server ready): p50 {statistics.median(spawn):.1f} s, "
+            f"p95 {pct(spawn, 0.95):.1f} s, all {n} up in {all_up:.1f} s"
+        )
+        print(
+            f"  cells: p50 {statistics.median(ran):.1f} s per student, "
+            f"{cells_wall:.1f} s for the class at once"
+        )
+        print(
+            f"  memory per student (PSS, server + kernel): p50 {statistics.median(mem) / 2**20:.0f} MiB, "
+            f"p95 {per / 2**20:.0f} MiB; hub + proxy {hub_pss / 2**20:.0f} MiB"
+        )
+        print(
+            f"  => this machine holds about {fits} students by memory (2 GiB kept for the system); "
+            f"CPU: {os.cpu_count()} cores run {os.cpu_count()} busy kernels at full speed"
+        )
     finally:
         hub.close(show_log=False)
     return 0

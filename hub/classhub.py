@@ -30,13 +30,14 @@ from pathlib import Path
 from colorlab.tools.lessons import LANGS, lesson_notebooks
 
 HUB = Path(__file__).resolve().parent
-ROOT = HUB.parent                             # the kit's checkout
+ROOT = HUB.parent  # the kit's checkout
 DEFAULT_ROOT = Path(os.environ.get("COLORLAB_HUB_ROOT", "/srv/colorlab-hub"))
 COURSE_ID = "colorlab"
-INSTRUCTORS = "colorlab-instructors"          # Unix group that may read and grade the course
+INSTRUCTORS = "colorlab-instructors"  # Unix group that may read and grade the course
 
 
 # --- layout -------------------------------------------------------------------------------------
+
 
 class Layout:
     """Where everything of one hub lives, under one root folder."""
@@ -70,8 +71,13 @@ def _need_root() -> None:
 
 
 def _git(*args: str, cwd: Path | None = None) -> str:
-    env = {**os.environ, "GIT_AUTHOR_NAME": "colorlab", "GIT_AUTHOR_EMAIL": "hub@localhost",
-           "GIT_COMMITTER_NAME": "colorlab", "GIT_COMMITTER_EMAIL": "hub@localhost"}
+    env = {
+        **os.environ,
+        "GIT_AUTHOR_NAME": "colorlab",
+        "GIT_AUTHOR_EMAIL": "hub@localhost",
+        "GIT_COMMITTER_NAME": "colorlab",
+        "GIT_COMMITTER_EMAIL": "hub@localhost",
+    }
     run = subprocess.run(["git", *args], cwd=cwd, env=env, capture_output=True, text=True, timeout=120)
     if run.returncode != 0:
         raise RuntimeError(f"git {' '.join(args)} failed: {run.stderr.strip()}")
@@ -89,8 +95,12 @@ def _clean_notebook(src: Path, dest: Path) -> None:
     nbformat.write(nb, dest)
 
 
-def publish_lessons(layout: Layout, langs: tuple[str, ...] = LANGS, message: str = "lessons",
-                    notebooks: Path = ROOT / "notebooks") -> list[str]:
+def publish_lessons(
+    layout: Layout,
+    langs: tuple[str, ...] = LANGS,
+    message: str = "lessons",
+    notebooks: Path = ROOT / "notebooks",
+) -> list[str]:
     """Commit the current lessons of each language to its bare repository (nbgitpuller's source).
 
     Returns the languages whose lessons changed. Students get the new commit on their next server
@@ -137,29 +147,43 @@ c.ServerApp.jpserver_extensions = {
     "nbgrader.server_extensions.validate_assignment": True,
 }
 """
-STUDENT_PAGE = {"disabledExtensions": {"@jupyter/nbgrader:formgrader": True,
-                                       "@jupyter/nbgrader:create-assignment": True,
-                                       "@jupyter/nbgrader:course-list": True}}
+STUDENT_PAGE = {
+    "disabledExtensions": {
+        "@jupyter/nbgrader:formgrader": True,
+        "@jupyter/nbgrader:create-assignment": True,
+        "@jupyter/nbgrader:course-list": True,
+    }
+}
 
-INSTRUCTOR_NBGRADER = STUDENT_NBGRADER + """\
+INSTRUCTOR_NBGRADER = (
+    STUDENT_NBGRADER
+    + """\
 c.CourseDirectory.root = {course_root!r}
 c.CourseDirectory.source_directory = {source!r}
 """
+)
 
 
 def _course_config(layout: Layout) -> str:
     """The hub course's nbgrader_config.py: the kit's grading config plus the exchange."""
     base = (ROOT / "grading" / "nbgrader_config.py").read_text()
-    return base + f"""
+    return (
+        base
+        + f"""
 # --- the class hub: nbgrader's multi-user exchange ---
 c.Exchange.root = {str(layout.exchange)!r}
 c.Exchange.path_includes_course = False
 c.CourseDirectory.source_directory = {str(layout.source)!r}
 """
+    )
 
 
-def install(root: str | Path = DEFAULT_ROOT, instructor: str = "instructor", env: str | None = None,
-            protect_checkout: bool = True) -> Layout:
+def install(
+    root: str | Path = DEFAULT_ROOT,
+    instructor: str = "instructor",
+    env: str | None = None,
+    protect_checkout: bool = True,
+) -> Layout:
     """Set up a hub under `root`. `env` is the Python environment the student servers run in
     (default: this one). Idempotent: a second run keeps the gradebook, submissions and homes."""
     _need_root()
@@ -201,11 +225,19 @@ def install(root: str | Path = DEFAULT_ROOT, instructor: str = "instructor", env
     os.chmod(layout.state, 0o700)
 
     # per-role Jupyter config the spawner points each server at (JUPYTER_CONFIG_PATH)
-    for cfg, nbg in ((layout.student_config, STUDENT_NBGRADER), (layout.instructor_config, INSTRUCTOR_NBGRADER)):
+    for cfg, nbg in (
+        (layout.student_config, STUDENT_NBGRADER),
+        (layout.instructor_config, INSTRUCTOR_NBGRADER),
+    ):
         (cfg / "labconfig").mkdir(parents=True, exist_ok=True)
-        (cfg / "nbgrader_config.py").write_text(nbg.format(
-            course=COURSE_ID, exchange=str(layout.exchange), course_root=str(layout.course),
-            source=str(layout.source)))
+        (cfg / "nbgrader_config.py").write_text(
+            nbg.format(
+                course=COURSE_ID,
+                exchange=str(layout.exchange),
+                course_root=str(layout.course),
+                source=str(layout.source),
+            )
+        )
     (layout.student_config / "jupyter_server_config.py").write_text(STUDENT_SERVER)
     (layout.student_config / "labconfig" / "page_config.json").write_text(json.dumps(STUDENT_PAGE, indent=1))
     subprocess.run(["chmod", "-R", "a+rX", str(layout.root / "config")], check=True)
@@ -223,8 +255,14 @@ def install(root: str | Path = DEFAULT_ROOT, instructor: str = "instructor", env
     os.chmod(layout.root / "config" / "gitconfig", 0o644)
 
     settings = layout.settings() if layout.settings_file.exists() else {"students": {}}
-    settings.update({"instructor": instructor, "python": python, "course_id": COURSE_ID,
-                     "proxy": str(HUB / "proxy" / "node_modules" / ".bin" / "configurable-http-proxy")})
+    settings.update(
+        {
+            "instructor": instructor,
+            "python": python,
+            "course_id": COURSE_ID,
+            "proxy": str(HUB / "proxy" / "node_modules" / ".bin" / "configurable-http-proxy"),
+        }
+    )
     layout.save(settings)
     if protect_checkout:
         protect(ROOT)
@@ -265,6 +303,7 @@ def _user_missing(name: str) -> bool:
 
 # --- students -----------------------------------------------------------------------------------
 
+
 def add_students(layout: Layout, roster: list[tuple[str, str]]) -> list[str]:
     """Unix accounts for a roster of (name, lang); homes 0700. Returns the names created."""
     _need_root()
@@ -274,8 +313,9 @@ def add_students(layout: Layout, roster: list[tuple[str, str]]) -> list[str]:
         if lang not in LANGS:
             raise ValueError(f"student {name}: language {lang!r} is not one of {', '.join(LANGS)}")
         if not name.isascii() or not name.replace("-", "").replace("_", "").isalnum() or name[0].isdigit():
-            raise ValueError(f"student {name!r}: a Unix user name is letters, digits, - and _, "
-                             "starting with a letter")
+            raise ValueError(
+                f"student {name!r}: a Unix user name is letters, digits, - and _, starting with a letter"
+            )
         if _user_missing(name):
             subprocess.run(["useradd", "--create-home", "--shell", "/bin/bash", name], check=True)
             created.append(name)
@@ -296,6 +336,7 @@ def read_roster(path: str | Path) -> list[tuple[str, str]]:
 
 
 # --- the instructor's round trip ----------------------------------------------------------------
+
 
 def _exchange(layout: Layout, *args: str, timeout: float = 600) -> str:
     """nbgrader's exchange commands, run in the course folder with the course's config, as root
@@ -343,9 +384,11 @@ def instructor(layout: Layout, action: str, assignment: str, jobs: int = 2) -> s
 
 # --- command line -------------------------------------------------------------------------------
 
+
 def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(prog="./kit hub", description=__doc__,
-                                formatter_class=argparse.RawDescriptionHelpFormatter)
+    p = argparse.ArgumentParser(
+        prog="./kit hub", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     p.add_argument("--root", default=str(DEFAULT_ROOT), help="the hub's folder (default %(default)s)")
     sub = p.add_subparsers(dest="cmd", required=True)
     s = sub.add_parser("install")
@@ -374,7 +417,9 @@ def main(argv: list[str] | None = None) -> int:
             _need_root()
             os.environ["COLORLAB_HUB_ROOT"] = str(layout.root)
             os.chdir(layout.state)
-            os.execv(sys.executable, [sys.executable, "-m", "jupyterhub", "-f", str(HUB / "jupyterhub_config.py")])
+            os.execv(
+                sys.executable, [sys.executable, "-m", "jupyterhub", "-f", str(HUB / "jupyterhub_config.py")]
+            )
         else:
             print(instructor(layout, args.cmd, args.assignment, args.jobs))
     except (ValueError, RuntimeError, FileNotFoundError) as exc:

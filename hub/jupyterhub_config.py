@@ -23,7 +23,7 @@ c = get_config()  # noqa: F821 - provided by JupyterHub
 
 root = Path(os.environ.get("COLORLAB_HUB_ROOT", "/srv/colorlab-hub"))
 settings = json.loads((root / "hub.json").read_text())
-students: dict[str, str] = settings["students"]            # name -> lesson language
+students: dict[str, str] = settings["students"]  # name -> lesson language
 instructor: str = settings["instructor"]
 python: str = settings["python"]
 state = root / "state"
@@ -51,7 +51,7 @@ if auth == "shared":
     c.SharedPasswordAuthenticator.user_password = os.environ["COLORLAB_HUB_PASSWORD"]
 elif auth == "native":
     c.JupyterHub.authenticator_class = "native"
-    c.NativeAuthenticator.open_signup = False            # the instructor approves at /hub/authorize
+    c.NativeAuthenticator.open_signup = False  # the instructor approves at /hub/authorize
     c.NativeAuthenticator.minimum_password_length = 10
     c.NativeAuthenticator.check_common_password = True
     c.NativeAuthenticator.allowed_failed_logins = 5
@@ -95,22 +95,35 @@ def _pre_spawn(spawner) -> None:
 c.Spawner.pre_spawn_hook = _pre_spawn
 
 # --- idle culling ------------------------------------------------------------------------------
-c.JupyterHub.load_roles = [{
-    "name": "idle-culler",
-    "scopes": ["list:users", "read:users:activity", "read:servers", "delete:servers"],
-    "services": ["idle-culler"],
-}]
-c.JupyterHub.services = [{
-    "name": "idle-culler",
-    "command": [sys.executable, "-m", "jupyterhub_idle_culler",
-                f"--timeout={int(os.environ.get('COLORLAB_HUB_CULL', '3600'))}", "--cull-every=60"],
-}]
+c.JupyterHub.load_roles = [
+    {
+        "name": "idle-culler",
+        "scopes": ["list:users", "read:users:activity", "read:servers", "delete:servers"],
+        "services": ["idle-culler"],
+    }
+]
+c.JupyterHub.services = [
+    {
+        "name": "idle-culler",
+        "command": [
+            sys.executable,
+            "-m",
+            "jupyterhub_idle_culler",
+            f"--timeout={int(os.environ.get('COLORLAB_HUB_CULL', '3600'))}",
+            "--cull-every=60",
+        ],
+    }
+]
 
 # --- an API token for scripts (the end-to-end test, the capacity benchmark), only when given ----
 if os.environ.get("COLORLAB_HUB_ADMIN_TOKEN"):
-    c.JupyterHub.services.append({"name": "colorlab-admin", "api_token": os.environ["COLORLAB_HUB_ADMIN_TOKEN"]})
-    c.JupyterHub.load_roles.append({
-        "name": "colorlab-admin",
-        "scopes": ["admin:users", "admin:servers", "access:servers", "list:users", "read:users"],
-        "services": ["colorlab-admin"],
-    })
+    c.JupyterHub.services.append(
+        {"name": "colorlab-admin", "api_token": os.environ["COLORLAB_HUB_ADMIN_TOKEN"]}
+    )
+    c.JupyterHub.load_roles.append(
+        {
+            "name": "colorlab-admin",
+            "scopes": ["admin:users", "admin:servers", "access:servers", "list:users", "read:users"],
+            "services": ["colorlab-admin"],
+        }
+    )

@@ -22,11 +22,14 @@ if repo:
 
         target = os.path.join(os.path.expanduser("~"), "lessons")
         for _line in GitPuller(f"file://{repo}", target, branch="main", depth=1).pull():
-            pass                                      # git's progress lines; nothing to show
+            pass  # git's progress lines; nothing to show
         print(f"[colorlab] lessons up to date in {target}", file=sys.stderr)
     except Exception as exc:  # the server must start even if the pull fails
-        print(f"[colorlab] could not update the lessons ({type(exc).__name__}: {exc}); "
-              "starting with what is there", file=sys.stderr)
+        print(
+            f"[colorlab] could not update the lessons ({type(exc).__name__}: {exc}); "
+            "starting with what is there",
+            file=sys.stderr,
+        )
     if saved is None:
         os.environ.pop("GIT_CONFIG_GLOBAL", None)
     else:

@@ -31,16 +31,16 @@ def apply_limits(user: str, mem_bytes: int | None, cpus: float | None, root: Pat
     period = 100_000
     for d in cgroup_dirs(user, root):
         try:
-            if (root / "cgroup.controllers").exists():         # v2: let the group delegate
+            if (root / "cgroup.controllers").exists():  # v2: let the group delegate
                 d.parent.mkdir(exist_ok=True)
                 (d.parent / "cgroup.subtree_control").write_text("+memory +cpu")
             d.mkdir(parents=True, exist_ok=True)
-            if (d / "memory.max").exists():                    # v2
+            if (d / "memory.max").exists():  # v2
                 (d / "memory.max").write_text(str(mem_bytes) if mem_bytes else "max")
                 (d / "cpu.max").write_text(f"{int(cpus * period)} {period}" if cpus else f"max {period}")
-            elif (d / "memory.limit_in_bytes").exists():       # v1 memory
+            elif (d / "memory.limit_in_bytes").exists():  # v1 memory
                 (d / "memory.limit_in_bytes").write_text(str(mem_bytes) if mem_bytes else "-1")
-            elif (d / "cpu.cfs_quota_us").exists():            # v1 cpu
+            elif (d / "cpu.cfs_quota_us").exists():  # v1 cpu
                 (d / "cpu.cfs_period_us").write_text(str(period))
                 (d / "cpu.cfs_quota_us").write_text(str(int(cpus * period)) if cpus else "-1")
             made.append(d)
@@ -80,11 +80,17 @@ class ClassSpawner(LocalProcessSpawner):
         self._cgroups = apply_limits(self.user.name, self.mem_limit, self.cpu_limit)
         if self.mem_limit or self.cpu_limit:
             if self._cgroups:
-                self.log.info("%s: memory %s bytes, %s CPU(s) enforced by cgroups %s", self.user.name,
-                              self.mem_limit, self.cpu_limit, ", ".join(map(str, self._cgroups)))
+                self.log.info(
+                    "%s: memory %s bytes, %s CPU(s) enforced by cgroups %s",
+                    self.user.name,
+                    self.mem_limit,
+                    self.cpu_limit,
+                    ", ".join(map(str, self._cgroups)),
+                )
             else:
-                self.log.warning("%s: no writable cgroup here; memory and CPU limits NOT enforced",
-                                 self.user.name)
+                self.log.warning(
+                    "%s: no writable cgroup here; memory and CPU limits NOT enforced", self.user.name
+                )
         return await super().start()
 
     async def stop(self, now=False):

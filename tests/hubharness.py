@@ -66,19 +66,33 @@ class Hub:
         self.users = [self.instructor]
         try:
             self.layout = classhub.install(self.dir, self.instructor, env=str(HUB_ENV))
-            classhub.add_students(self.layout, [(s, langs[i % len(langs)]) for i, s in enumerate(self.students)])
+            classhub.add_students(
+                self.layout, [(s, langs[i % len(langs)]) for i, s in enumerate(self.students)]
+            )
             self.users += self.students
             self.port = free_port()
             self.url = f"http://127.0.0.1:{self.port}"
-            env = {**os.environ, "COLORLAB_HUB_AUTH": "shared", "COLORLAB_HUB_PASSWORD": self.password,
-                   "COLORLAB_HUB_PORT": str(self.port), "COLORLAB_HUB_API_PORT": str(free_port()),
-                   "COLORLAB_HUB_PROXY_API_PORT": str(free_port()), "COLORLAB_HUB_ADMIN_TOKEN": self.token,
-                   "COLORLAB_HUB_MEM": mem, "COLORLAB_HUB_CPU": str(cpu), "MPLBACKEND": "Agg"}
+            env = {
+                **os.environ,
+                "COLORLAB_HUB_AUTH": "shared",
+                "COLORLAB_HUB_PASSWORD": self.password,
+                "COLORLAB_HUB_PORT": str(self.port),
+                "COLORLAB_HUB_API_PORT": str(free_port()),
+                "COLORLAB_HUB_PROXY_API_PORT": str(free_port()),
+                "COLORLAB_HUB_ADMIN_TOKEN": self.token,
+                "COLORLAB_HUB_MEM": mem,
+                "COLORLAB_HUB_CPU": str(cpu),
+                "MPLBACKEND": "Agg",
+            }
             self.log_path = self.dir / "hub.log"
             self.log = open(self.log_path, "w")
-            self.proc = subprocess.Popen([sys.executable, str(ROOT / "hub" / "classhub.py"), "--root",
-                                          str(self.dir), "start"], env=env, stdout=self.log,
-                                         stderr=subprocess.STDOUT, start_new_session=True)
+            self.proc = subprocess.Popen(
+                [sys.executable, str(ROOT / "hub" / "classhub.py"), "--root", str(self.dir), "start"],
+                env=env,
+                stdout=self.log,
+                stderr=subprocess.STDOUT,
+                start_new_session=True,
+            )
             self.wait(lambda: self.api("GET", "/").status_code == 200, 90, "the hub did not start")
         except BaseException:
             self.close()
@@ -86,8 +100,13 @@ class Hub:
 
     # --- the hub's REST API, as the admin service ---
     def api(self, method: str, path: str, **kw) -> requests.Response:
-        return requests.request(method, f"{self.url}/hub/api{path}", timeout=30,
-                                headers={"Authorization": f"token {self.token}"}, **kw)
+        return requests.request(
+            method,
+            f"{self.url}/hub/api{path}",
+            timeout=30,
+            headers={"Authorization": f"token {self.token}"},
+            **kw,
+        )
 
     def wait(self, ok, seconds: float, what: str) -> None:
         deadline = time.monotonic() + seconds
@@ -110,38 +129,61 @@ class Hub:
     def spawn(self, user: str, seconds: float = 180) -> None:
         r = self.api("POST", f"/users/{user}/server")
         assert r.status_code in (201, 202), r.text
-        self.wait(lambda: self.api("GET", f"/users/{user}").json().get("server"), seconds,
-                  f"{user}'s server did not start")
+        self.wait(
+            lambda: self.api("GET", f"/users/{user}").json().get("server"),
+            seconds,
+            f"{user}'s server did not start",
+        )
 
     def server_pid(self, user: str) -> int:
         for p in Path("/proc").iterdir():
             if p.name.isdigit():
                 try:
-                    if p.stat().st_uid == pwd.getpwnam(user).pw_uid and b"singleuser" in (p / "cmdline").read_bytes():
+                    if (
+                        p.stat().st_uid == pwd.getpwnam(user).pw_uid
+                        and b"singleuser" in (p / "cmdline").read_bytes()
+                    ):
                         return int(p.name)
                 except OSError:
                     continue
         raise AssertionError(f"no server process of {user}")
 
     # --- running things as a student's Unix user ---
-    def as_user(self, user: str, *cmd: str, timeout: float = 300, config: str = "student",
-                env: dict | None = None) -> subprocess.CompletedProcess:
+    def as_user(
+        self, user: str, *cmd: str, timeout: float = 300, config: str = "student", env: dict | None = None
+    ) -> subprocess.CompletedProcess:
         """`cmd` as `user` (uid, gid, no other groups), with the environment the hub gives them."""
         pw = pwd.getpwnam(user)
         lang = self.layout.settings()["students"].get(user, "en")
-        env = {"HOME": pw.pw_dir, "USER": user, "PATH": f"{HUB_ENV / 'bin'}:/usr/bin:/bin", "LANG": "C.UTF-8",
-               "JUPYTER_CONFIG_PATH": str(self.layout.root / "config" / config), "MPLBACKEND": "Agg",
-               "COLORLAB_LESSONS_REPO": str(self.layout.lessons_repo(lang)),
-               "COLORLAB_HUB_GITCONFIG": str(self.layout.root / "config" / "gitconfig"), **(env or {})}
-        return subprocess.run(list(cmd), user=pw.pw_uid, group=pw.pw_gid, extra_groups=[], cwd=pw.pw_dir,
-                              env=env, capture_output=True, text=True, timeout=timeout)
+        env = {
+            "HOME": pw.pw_dir,
+            "USER": user,
+            "PATH": f"{HUB_ENV / 'bin'}:/usr/bin:/bin",
+            "LANG": "C.UTF-8",
+            "JUPYTER_CONFIG_PATH": str(self.layout.root / "config" / config),
+            "MPLBACKEND": "Agg",
+            "COLORLAB_LESSONS_REPO": str(self.layout.lessons_repo(lang)),
+            "COLORLAB_HUB_GITCONFIG": str(self.layout.root / "config" / "gitconfig"),
+            **(env or {}),
+        }
+        return subprocess.run(
+            list(cmd),
+            user=pw.pw_uid,
+            group=pw.pw_gid,
+            extra_groups=[],
+            cwd=pw.pw_dir,
+            env=env,
+            capture_output=True,
+            text=True,
+            timeout=timeout,
+        )
 
     def py_as(self, user: str, code: str, timeout: float = 300) -> subprocess.CompletedProcess:
         return self.as_user(user, str(HUB_ENV / "bin" / "python"), "-c", code, timeout=timeout)
 
     def close(self, show_log: bool = True) -> None:
         if self.proc is not None and self.proc.poll() is None:
-            self.proc.send_signal(signal.SIGTERM)            # the hub stops its servers and the proxy
+            self.proc.send_signal(signal.SIGTERM)  # the hub stops its servers and the proxy
             try:
                 self.proc.wait(timeout=60)
             except subprocess.TimeoutExpired:
@@ -152,7 +194,7 @@ class Hub:
             subprocess.run(["userdel", "--remove", user], capture_output=True)
             spawner.release_limits(spawner.cgroup_dirs(user))
         if show_log:
-            print(f"--- hub log (last lines) ---\n{self.tail(6000)}")   # pytest shows it on failure
+            print(f"--- hub log (last lines) ---\n{self.tail(6000)}")  # pytest shows it on failure
         for p, mode in self.saved_modes.items():
             os.chmod(p, stat.S_IMODE(mode))
         shutil.rmtree(self.dir, ignore_errors=True)

@@ -41,8 +41,12 @@ def _master_lines(assignment: str, marker: str) -> list[str]:
 def built(tmp_path_factory):
     pytest.importorskip("nbgrader")
     out = tmp_path_factory.mktemp("b") / "colorlab-student"
-    run = subprocess.run([sys.executable, "-m", "colorlab.tools.cli", "bundle", str(out),
-                          "--assignments", ",".join(RELEASED)], capture_output=True, text=True, timeout=600)
+    run = subprocess.run(
+        [sys.executable, "-m", "colorlab.tools.cli", "bundle", str(out), "--assignments", ",".join(RELEASED)],
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
     assert run.returncode == 0, run.stdout + run.stderr
     return out, out.with_suffix(".zip")
 
@@ -55,7 +59,7 @@ def test_bundle_has_what_a_student_needs(built):
         assert f"{top}lessons/en/{nb.name}" in names
     for a in RELEASED:
         assert any(n.startswith(f"{top}assignments/{a}/") and n.endswith(".ipynb") for n in names)
-    assert not any(n.startswith(f"{top}assignments/ex5_follower") for n in names)   # not released
+    assert not any(n.startswith(f"{top}assignments/ex5_follower") for n in names)  # not released
     for mod in ("__init__.py", "color.py", "classroom/checkwork.py", "world/scene.py", "tools/cli.py"):
         assert f"{top}colorlab/{mod}" in names
     assert f"{top}sample_images/annotations.json" in names
@@ -72,7 +76,7 @@ def test_bundle_leaks_nothing(built):
     every = RELEASED + ["ex2_morphology", "ex3_contours", "ex5_follower"]
     hidden = [line for a in every for line in _master_lines(a, "HIDDEN TESTS")]
     solutions = [line for a in every for line in _master_lines(a, "SOLUTION")]
-    assert len(hidden) > 10 and len(solutions) > 10        # the masters do have both
+    assert len(hidden) > 10 and len(solutions) > 10  # the masters do have both
     for name in z.namelist():
         parts = Path(name).parts
         assert not {"exercises", "grading", "colorlab_grading", "tests", "robot"} & set(parts), name
@@ -80,15 +84,17 @@ def test_bundle_leaks_nothing(built):
         text = z.read(name).decode("utf-8", "replace")
         for word in ("BEGIN SOLUTION", "END SOLUTION", "BEGIN HIDDEN TESTS", "END HIDDEN TESTS", "gradebook"):
             assert word.lower() not in text.lower(), (name, word)
-        for line in hidden:                            # hidden tests: nowhere
+        for line in hidden:  # hidden tests: nowhere
             assert line not in text, (name, line)
-        if "/assignments/" in name:                     # solutions: not in what students fill in
-            for line in solutions:                      # (the library itself is the reference:
-                assert line not in text, (name, line)   # its lines may match a solution's)
+        if "/assignments/" in name:  # solutions: not in what students fill in
+            for line in solutions:  # (the library itself is the reference:
+                assert line not in text, (name, line)  # its lines may match a solution's)
         # the grader's name appears only where colorlab names it (a lazy import, an old path,
         # a docstring); none of the grader's code is here
         if "colorlab_grading" in text:
-            assert name.endswith(("colorlab/_compat.py", "colorlab/tools/cli.py", "colorlab/tools/__init__.py")), name
+            assert name.endswith(
+                ("colorlab/_compat.py", "colorlab/tools/cli.py", "colorlab/tools/__init__.py")
+            ), name
             assert "def autograde" not in text and "Gradebook(" not in text
     assert bundle.check_forbidden(out) == []
 
@@ -106,8 +112,14 @@ def test_check_forbidden_catches_a_leak(built, tmp_path):
 
 def test_a_student_checks_work_from_the_bundle(built):
     out, _ = built
-    code = ("import sys; sys.path.insert(0, '.'); import colorlab; assert colorlab.__file__.startswith(sys.argv[1]);"
-            "from colorlab.tools import cli; sys.exit(cli.main(['grade', 'check', 'assignments/ex4_control/control.ipynb']))")
-    run = subprocess.run([sys.executable, "-c", code, str(out)], cwd=out, capture_output=True, text=True, timeout=300)
-    assert run.returncode == 1, run.stdout + run.stderr              # the released stub fails its tests
+    code = (
+        "import sys; sys.path.insert(0, '.'); import colorlab\n"
+        "assert colorlab.__file__.startswith(sys.argv[1])\n"
+        "from colorlab.tools import cli\n"
+        "sys.exit(cli.main(['grade', 'check', 'assignments/ex4_control/control.ipynb']))"
+    )
+    run = subprocess.run(
+        [sys.executable, "-c", code, str(out)], cwd=out, capture_output=True, text=True, timeout=300
+    )
+    assert run.returncode == 1, run.stdout + run.stderr  # the released stub fails its tests
     assert "visible tests: 0 of 4 passed (0 of 5 points" in run.stdout, run.stdout

@@ -23,11 +23,18 @@ import hubharness  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 CHROMIUM = shutil.which("chromium") or "/usr/bin/chromium"
-FLAGS = ["--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
-         "--disable-background-networking", "--disable-component-update", "--disable-sync"]
+FLAGS = [
+    "--no-sandbox",
+    "--disable-gpu",
+    "--disable-quic",
+    "--no-first-run",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+]
 A = "ex4_control"
 
-FULL = '''def my_steer(error_x, gain, tolerance, max_speed):
+FULL = """def my_steer(error_x, gain, tolerance, max_speed):
     if not math.isfinite(error_x) or abs(error_x) <= tolerance:
         return 0.0
     return float(max(min(-gain * error_x, max_speed), -max_speed))
@@ -36,13 +43,15 @@ def my_drive(area, stop_area, speed):
     if not math.isfinite(area):
         return 0.0
     return float(speed) if area < stop_area else 0.0
-'''
+"""
 # right steering, but drives on at stop_area and on NaN: test_sign 1 + test_deadband 2 = 3 of 5
 NO_STOP = FULL.split("def my_drive")[0] + "def my_drive(area, stop_area, speed):\n    return float(speed)\n"
 # no deadband and no NaN guard in steer, drive right: test_sign 1 + test_drive 1 = 2 of 5
-NO_DEADBAND = ('def my_steer(error_x, gain, tolerance, max_speed):\n'
-               '    return float(max(min(-gain * error_x, max_speed), -max_speed))\n\n'
-               'def my_drive' + FULL.split("def my_drive")[1])
+NO_DEADBAND = (
+    "def my_steer(error_x, gain, tolerance, max_speed):\n"
+    "    return float(max(min(-gain * error_x, max_speed), -max_speed))\n\n"
+    "def my_drive" + FULL.split("def my_drive")[1]
+)
 
 
 def _answer(nb_path: Path, code: str) -> str:
@@ -73,9 +82,10 @@ def test_class_round_trip(hub, tmp_path):
     # English where a Korean lesson does not exist yet) ---
     hub.spawn(b)
     lessons_b = Path(f"/home/{b}/lessons")
-    assert sorted(p.name for p in lessons_b.glob("*.ipynb")) == \
-        sorted(p.name for p in hubharness.classhub.lesson_notebooks("ko"))
-    assert lessons_b.stat().st_uid == os.stat(f"/home/{b}").st_uid      # the student's own files
+    assert sorted(p.name for p in lessons_b.glob("*.ipynb")) == sorted(
+        p.name for p in hubharness.classhub.lesson_notebooks("ko")
+    )
+    assert lessons_b.stat().st_uid == os.stat(f"/home/{b}").st_uid  # the student's own files
 
     # --- per-student limits: the server sits in its own cgroup with the configured limit ---
     pid = hub.server_pid(b)
@@ -84,8 +94,10 @@ def test_class_round_trip(hub, tmp_path):
         for d in dirs:
             assert str(pid) in (d / "cgroup.procs").read_text().split()
         mem = [d for d in dirs if (d / "memory.limit_in_bytes").exists() or (d / "memory.max").exists()]
-        limit = (mem[0] / ("memory.max" if (mem[0] / "memory.max").exists() else "memory.limit_in_bytes")).read_text()
-        assert int(limit) == 1024 ** 3
+        limit = (
+            mem[0] / ("memory.max" if (mem[0] / "memory.max").exists() else "memory.limit_in_bytes")
+        ).read_text()
+        assert int(limit) == 1024**3
 
     # --- the instructor releases ex4 into the exchange ---
     hubharness.classhub.instructor(layout, "release", A)
@@ -98,7 +110,9 @@ def test_class_round_trip(hub, tmp_path):
 
     # --- students b and c: nbgrader as their own Unix users ---
     for student, code in ((b, NO_STOP), (c, NO_DEADBAND)):
-        run = hub.as_user(student, str(hubharness.HUB_ENV / "bin" / "python"), "-m", "nbgrader", "fetch_assignment", A)
+        run = hub.as_user(
+            student, str(hubharness.HUB_ENV / "bin" / "python"), "-m", "nbgrader", "fetch_assignment", A
+        )
         assert run.returncode == 0, run.stdout + run.stderr
         nb = Path(f"/home/{student}/{A}/control.ipynb")
         text = _answer(nb, code)
@@ -120,7 +134,9 @@ def test_class_round_trip(hub, tmp_path):
 
     # --- each student fetches their feedback: their own score, no hidden tests ---
     for student, score in ((a, "5"), (b, "3"), (c, "2")):
-        run = hub.as_user(student, str(hubharness.HUB_ENV / "bin" / "python"), "-m", "nbgrader", "fetch_feedback", A)
+        run = hub.as_user(
+            student, str(hubharness.HUB_ENV / "bin" / "python"), "-m", "nbgrader", "fetch_feedback", A
+        )
         assert run.returncode == 0, run.stdout + run.stderr
         html = list(Path(f"/home/{student}/{A}/feedback").glob("*/control.html"))
         assert len(html) == 1, run.stdout + run.stderr
@@ -135,8 +151,13 @@ def test_class_round_trip(hub, tmp_path):
         shutil.copy(layout.course / "submitted" / s / A / "control.ipynb", uploads / f"{s}.ipynb")
     single = tmp_path / "single"
     for action in (["release", A], ["collect", str(uploads), "--assignment", A], ["autograde", A]):
-        run = subprocess.run([sys.executable, "-m", "colorlab.tools.cli", "grade", *action, "--course", str(single)],
-                             capture_output=True, text=True, timeout=900, cwd=ROOT)
+        run = subprocess.run(
+            [sys.executable, "-m", "colorlab.tools.cli", "grade", *action, "--course", str(single)],
+            capture_output=True,
+            text=True,
+            timeout=900,
+            cwd=ROOT,
+        )
         assert run.returncode == 0, run.stdout + run.stderr
     one_machine = grading._scores(grading.course_at(single), A)
     assert {s: one_machine[s] for s in (a, b, c)} == {s: scores[s] for s in (a, b, c)}
@@ -145,30 +166,42 @@ def test_class_round_trip(hub, tmp_path):
     inbound = layout.exchange / "colorlab" / "inbound"
     a_submission = next(p for p in inbound.iterdir() if p.name.startswith(f"{a}+"))
     forbidden = [
-        layout.source / A / "control.ipynb",                        # the master: solutions, hidden tests
+        layout.source / A / "control.ipynb",  # the master: solutions, hidden tests
         layout.course / "release" / A / "control.ipynb",
         layout.course / "gradebook.db",
-        layout.course / "submitted" / a / A / "control.ipynb",      # another student's collected work
+        layout.course / "submitted" / a / A / "control.ipynb",  # another student's collected work
         layout.course / "autograded" / a / A / "control.ipynb",
         layout.course / "feedback" / a / A / "control.html",
-        ROOT / "exercises" / A / "control.ipynb",                   # the kit's own checkout
-        Path(f"/home/{a}/{A}/control.ipynb"),                       # another student's home
+        ROOT / "exercises" / A / "control.ipynb",  # the kit's own checkout
+        Path(f"/home/{a}/{A}/control.ipynb"),  # another student's home
         Path(f"/home/{a}/lessons/01_hsv.ipynb"),
     ]
-    probe = ("import os, sys, json\nout = {}\nfor p in json.loads(sys.argv[1]):\n"
-             "    try:\n        open(p, 'rb').read(1); out[p] = 'READ'\n"
-             "    except OSError as e:\n        out[p] = type(e).__name__\n"
-             "for d in json.loads(sys.argv[2]):\n"
-             "    try:\n        os.listdir(d); out[d] = 'LISTED'\n    except OSError as e:\n        out[d] = type(e).__name__\n"
-             "for src, dst in json.loads(sys.argv[3]):\n"
-             "    try:\n        os.rename(src, dst); out[src] = 'RENAMED'\n    except OSError as e:\n        out[src] = type(e).__name__\n"
-             "print(json.dumps(out))")
+    probe = (
+        "import os, sys, json\nout = {}\nfor p in json.loads(sys.argv[1]):\n"
+        "    try:\n        open(p, 'rb').read(1); out[p] = 'READ'\n"
+        "    except OSError as e:\n        out[p] = type(e).__name__\n"
+        "for d in json.loads(sys.argv[2]):\n"
+        "    try:\n        os.listdir(d); out[d] = 'LISTED'\n"
+        "    except OSError as e:\n        out[d] = type(e).__name__\n"
+        "for src, dst in json.loads(sys.argv[3]):\n"
+        "    try:\n        os.rename(src, dst); out[src] = 'RENAMED'\n"
+        "    except OSError as e:\n        out[src] = type(e).__name__\n"
+        "print(json.dumps(out))"
+    )
     listings = [layout.course, inbound, layout.exchange / "colorlab" / "feedback", Path(f"/home/{a}")]
-    renames = [[str(layout.exchange / "colorlab"), str(layout.exchange / "hijack")],
-               [str(a_submission), str(inbound / f"{c}+{A}+stolen")]]
-    run = hub.as_user(c, str(hubharness.HUB_ENV / "bin" / "python"), "-c", probe,
-                      json.dumps([str(p) for p in forbidden]), json.dumps([str(p) for p in listings]),
-                      json.dumps(renames))
+    renames = [
+        [str(layout.exchange / "colorlab"), str(layout.exchange / "hijack")],
+        [str(a_submission), str(inbound / f"{c}+{A}+stolen")],
+    ]
+    run = hub.as_user(
+        c,
+        str(hubharness.HUB_ENV / "bin" / "python"),
+        "-c",
+        probe,
+        json.dumps([str(p) for p in forbidden]),
+        json.dumps([str(p) for p in listings]),
+        json.dumps(renames),
+    )
     assert run.returncode == 0, run.stderr
     got = json.loads(run.stdout)
     for p in forbidden + listings:
@@ -182,7 +215,11 @@ def test_class_round_trip(hub, tmp_path):
 def test_lesson_updates_keep_the_students_edits(hub, tmp_path):
     """nbgitpuller's rules: a changed lesson and a new one arrive, the student's own edit stays."""
     s = hub.students[2]
-    pull = [str(hubharness.HUB_ENV / "bin" / "python"), str(hub.layout.bin / "colorlab-singleuser"), "--pull-only"]
+    pull = [
+        str(hubharness.HUB_ENV / "bin" / "python"),
+        str(hub.layout.bin / "colorlab-singleuser"),
+        "--pull-only",
+    ]
     run = hub.as_user(s, *pull)
     assert run.returncode == 0 and "lessons up to date" in run.stderr, run.stderr
     mine = Path(f"/home/{s}/lessons/01_hsv.ipynb")
@@ -195,7 +232,9 @@ def test_lesson_updates_keep_the_students_edits(hub, tmp_path):
     for src in (ROOT / "notebooks").glob("*.ipynb"):
         shutil.copy(src, new)
     changed = json.loads((new / "02_masks.ipynb").read_text())
-    changed["cells"].insert(0, {"cell_type": "markdown", "metadata": {}, "source": "updated by the instructor"})
+    changed["cells"].insert(
+        0, {"cell_type": "markdown", "metadata": {}, "source": "updated by the instructor"}
+    )
     (new / "02_masks.ipynb").write_text(json.dumps(changed))
     shutil.copy(new / "00_setup_and_images.ipynb", new / "09_extra.ipynb")
     assert hubharness.classhub.publish_lessons(hub.layout, ("en",), "update", notebooks=new) == ["en"]
@@ -219,19 +258,30 @@ def test_memory_and_cpu_limits_hold(hub):
         join = "; ".join(f"echo $$ > {d / 'cgroup.procs'}" for d in dirs)
 
         def inside(code: str) -> subprocess.CompletedProcess:
-            return subprocess.run(["sh", "-c", f'{join}; exec runuser -u {user} -- "$0" -c "$1"',
-                                   str(hubharness.HUB_ENV / "bin" / "python"), code],
-                                  capture_output=True, text=True, timeout=120)
+            return subprocess.run(
+                [
+                    "sh",
+                    "-c",
+                    f'{join}; exec runuser -u {user} -- "$0" -c "$1"',
+                    str(hubharness.HUB_ENV / "bin" / "python"),
+                    code,
+                ],
+                capture_output=True,
+                text=True,
+                timeout=120,
+            )
 
         small = inside("b = bytearray(50 * 2**20); print('ok')")
         assert small.returncode == 0 and "ok" in small.stdout, small.stderr
         big = inside("b = bytearray(400 * 2**20); print('ok')")
-        assert big.returncode != 0 and "ok" not in big.stdout        # killed by the kernel (OOM)
+        assert big.returncode != 0 and "ok" not in big.stdout  # killed by the kernel (OOM)
         if any((d / "cpu.cfs_quota_us").exists() or (d / "cpu.max").exists() for d in dirs):
-            spin = inside("import time, os\nt = time.monotonic()\nwhile time.monotonic() - t < 3: pass\n"
-                          "u = os.times(); print((u.user + u.system) / (time.monotonic() - t))")
+            spin = inside(
+                "import time, os\nt = time.monotonic()\nwhile time.monotonic() - t < 3: pass\n"
+                "u = os.times(); print((u.user + u.system) / (time.monotonic() - t))"
+            )
             assert spin.returncode == 0, spin.stderr
-            assert float(spin.stdout) < 0.7, spin.stdout              # at most half a CPU, plus slack
+            assert float(spin.stdout) < 0.7, spin.stdout  # at most half a CPU, plus slack
     finally:
         hubharness.spawner.release_limits(dirs)
 
@@ -277,7 +327,8 @@ def _browser_student(hub, user: str, tmp_path: Path) -> None:
             page.locator(".lm-MenuBar-itemLabel", has_text="Nbgrader").first.click()
             page.locator(".lm-Menu-itemLabel", has_text="Assignment List").first.click()
             page.locator("#fetched_assignments_list .list_item", has_text=A).locator(
-                "button", has_text="Submit").first.click()
+                "button", has_text="Submit"
+            ).first.click()
             page.locator("#submitted_assignments_list .list_item", has_text=A).first.wait_for(timeout=60_000)
             page.screenshot(path=str(tmp_path / "submitted.png"))
         except Exception:

@@ -25,16 +25,31 @@ HUB_ENV = ROOT / ".venv-hub"
 def _load_hub_config(tmp_path: Path, **env: str) -> subprocess.CompletedProcess:
     root = tmp_path / "hubroot"
     root.mkdir(exist_ok=True)
-    (root / "hub.json").write_text(json.dumps({"students": {"s1": "en", "s2": "ko"}, "instructor": "t",
-                                               "python": "/usr/bin/python3", "proxy": "/bin/true"}))
-    code = ("import json, sys\nfrom traitlets.config.loader import PyFileConfigLoader\n"
-            "c = PyFileConfigLoader('jupyterhub_config.py', path=sys.argv[1]).load_config()\n"
-            "print(json.dumps({'ip': c.JupyterHub.ip, 'auth': c.JupyterHub.authenticator_class,"
-            " 'allowed': sorted(c.Authenticator.allowed_users), 'admins': sorted(c.Authenticator.admin_users),"
-            " 'spawner': c.JupyterHub.spawner_class.__name__, 'mem': c.Spawner.mem_limit,"
-            " 'services': [s['name'] for s in c.JupyterHub.services], 'ssl': 'ssl_cert' in c.JupyterHub}))")
-    return subprocess.run([sys.executable, "-c", code, str(ROOT / "hub")], capture_output=True, text=True,
-                          timeout=120, env={"PATH": "/usr/bin:/bin", "COLORLAB_HUB_ROOT": str(root), **env})
+    (root / "hub.json").write_text(
+        json.dumps(
+            {
+                "students": {"s1": "en", "s2": "ko"},
+                "instructor": "t",
+                "python": "/usr/bin/python3",
+                "proxy": "/bin/true",
+            }
+        )
+    )
+    code = (
+        "import json, sys\nfrom traitlets.config.loader import PyFileConfigLoader\n"
+        "c = PyFileConfigLoader('jupyterhub_config.py', path=sys.argv[1]).load_config()\n"
+        "print(json.dumps({'ip': c.JupyterHub.ip, 'auth': c.JupyterHub.authenticator_class,"
+        " 'allowed': sorted(c.Authenticator.allowed_users), 'admins': sorted(c.Authenticator.admin_users),"
+        " 'spawner': c.JupyterHub.spawner_class.__name__, 'mem': c.Spawner.mem_limit,"
+        " 'services': [s['name'] for s in c.JupyterHub.services], 'ssl': 'ssl_cert' in c.JupyterHub}))"
+    )
+    return subprocess.run(
+        [sys.executable, "-c", code, str(ROOT / "hub")],
+        capture_output=True,
+        text=True,
+        timeout=120,
+        env={"PATH": "/usr/bin:/bin", "COLORLAB_HUB_ROOT": str(root), **env},
+    )
 
 
 def test_hub_config_defaults_to_loopback_and_native_auth(tmp_path):
@@ -42,16 +57,30 @@ def test_hub_config_defaults_to_loopback_and_native_auth(tmp_path):
     run = _load_hub_config(tmp_path)
     assert run.returncode == 0, run.stderr
     got = json.loads(run.stdout)
-    assert got == {"ip": "127.0.0.1", "auth": "native", "allowed": ["s1", "s2", "t"], "admins": ["t"],
-                   "spawner": "ClassSpawner", "mem": "1G", "services": ["idle-culler"], "ssl": False}
+    assert got == {
+        "ip": "127.0.0.1",
+        "auth": "native",
+        "allowed": ["s1", "s2", "t"],
+        "admins": ["t"],
+        "spawner": "ClassSpawner",
+        "mem": "1G",
+        "services": ["idle-culler"],
+        "ssl": False,
+    }
     names = {e.name for e in entry_points(group="jupyterhub.authenticators")}
-    assert {"native", "shared-password"} <= names          # both resolve in the pinned environment
+    assert {"native", "shared-password"} <= names  # both resolve in the pinned environment
 
 
 def test_hub_config_real_host_and_trial_modes(tmp_path):
     pytest.importorskip("jupyterhub")
-    run = _load_hub_config(tmp_path, COLORLAB_HUB_AUTH="shared", COLORLAB_HUB_PASSWORD="x" * 12,
-                           COLORLAB_HUB_IP="0.0.0.0", COLORLAB_HUB_SSL_CERT="/c.pem", COLORLAB_HUB_SSL_KEY="/k.pem")
+    run = _load_hub_config(
+        tmp_path,
+        COLORLAB_HUB_AUTH="shared",
+        COLORLAB_HUB_PASSWORD="x" * 12,
+        COLORLAB_HUB_IP="0.0.0.0",
+        COLORLAB_HUB_SSL_CERT="/c.pem",
+        COLORLAB_HUB_SSL_KEY="/k.pem",
+    )
     assert run.returncode == 0, run.stderr
     got = json.loads(run.stdout)
     assert (got["ip"], got["auth"], got["ssl"]) == ("0.0.0.0", "shared-password", True)
@@ -71,7 +100,10 @@ def _schema_errors(values: dict) -> list[str]:
 
     schema = json.loads((K8S / "z2jh-values.schema.json").read_text())
     merged = _merge(yaml.safe_load((K8S / "z2jh-chart-defaults.yaml").read_text()), values)
-    return [f"{'/'.join(map(str, e.path))}: {e.message}" for e in jsonschema.Draft7Validator(schema).iter_errors(merged)]
+    return [
+        f"{'/'.join(map(str, e.path))}: {e.message}"
+        for e in jsonschema.Draft7Validator(schema).iter_errors(merged)
+    ]
 
 
 def test_z2jh_values_pass_the_charts_schema():
@@ -114,13 +146,20 @@ def _norm(name: str) -> str:
 
 
 def _hub_env_markers() -> dict:
-    run = subprocess.run([str(HUB_ENV / "bin" / "python"), "-c",
-                          "import json, platform, sys; print(json.dumps({'python_version': '%d.%d' % sys.version_info[:2],"
-                          " 'python_full_version': platform.python_version(), 'sys_platform': sys.platform,"
-                          " 'platform_machine': platform.machine(), 'implementation_name': sys.implementation.name,"
-                          " 'platform_python_implementation': platform.python_implementation(), 'os_name': 'posix',"
-                          " 'platform_system': platform.system(), 'extra': ''}))"],
-                         capture_output=True, text=True, timeout=60)
+    run = subprocess.run(
+        [
+            str(HUB_ENV / "bin" / "python"),
+            "-c",
+            "import json, platform, sys; print(json.dumps({'python_version': '%d.%d' % sys.version_info[:2],"
+            " 'python_full_version': platform.python_version(), 'sys_platform': sys.platform,"
+            " 'platform_machine': platform.machine(), 'implementation_name': sys.implementation.name,"
+            " 'platform_python_implementation': platform.python_implementation(), 'os_name': 'posix',"
+            " 'platform_system': platform.system(), 'extra': ''}))",
+        ],
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
     return json.loads(run.stdout)
 
 
@@ -130,14 +169,23 @@ def test_the_image_installs_from_the_pins():
     if not (HUB_ENV / "bin" / "python").exists():
         pytest.skip(".venv-hub is not built (./kit test builds it from a system Python)")
     docker = (K8S / "Dockerfile").read_text()
-    pip = re.search(r"pip install --no-cache-dir -c /opt/colorlab/constraints.txt\s*\\\n\s*(.*?)\s*\\", docker)
+    pip = re.search(
+        r"pip install --no-cache-dir -c /opt/colorlab/constraints.txt\s*\\\n\s*(.*?)\s*\\", docker
+    )
     assert pip, "the image must install with the kit's constraints"
     named = [_norm(w.strip('"').split("[")[0]) for w in pip.group(1).split() if not w.startswith('"/opt')]
     assert named == ["jupyterhub", "nbgrader", "nbgitpuller"]
-    run = subprocess.run([str(HUB_ENV / "bin" / "python"), "-c",
-                          "import json; from importlib.metadata import distributions as d;"
-                          "print(json.dumps({x.metadata['Name']: x.version for x in d()}))"],
-                         capture_output=True, text=True, timeout=60)
+    run = subprocess.run(
+        [
+            str(HUB_ENV / "bin" / "python"),
+            "-c",
+            "import json; from importlib.metadata import distributions as d;"
+            "print(json.dumps({x.metadata['Name']: x.version for x in d()}))",
+        ],
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
     installed = {_norm(k): v for k, v in json.loads(run.stdout).items()}
     pins = _pins()
     for name in named + ["jupyterlab", "numpy", "opencv-python-headless", "ipywidgets", "matplotlib"]:

@@ -15,6 +15,8 @@ from pathlib import Path
 
 from .lessons import languages_present, lesson_notebooks
 
+__all__ = ["FORBIDDEN", "build", "check_forbidden"]
+
 ROOT = Path(__file__).resolve().parents[2]
 
 # Text that exists only in the instructor's masters or the grader.
@@ -87,13 +89,20 @@ def build(out: str | Path, release: str | Path | None, notebooks: Path = ROOT / 
             _strip_outputs(nb, out / "lessons" / lang / nb.name)
     if release is not None:
         for assignment in sorted(p for p in Path(release).iterdir() if p.is_dir()):
-            shutil.copytree(assignment, out / "assignments" / assignment.name,
-                            ignore=shutil.ignore_patterns(".ipynb_checkpoints", "__pycache__"))
+            shutil.copytree(
+                assignment,
+                out / "assignments" / assignment.name,
+                ignore=shutil.ignore_patterns(".ipynb_checkpoints", "__pycache__"),
+            )
     # the library, less this builder (an instructor's tool, and it names the markers it looks for)
-    shutil.copytree(ROOT / "colorlab", out / "colorlab",
-                    ignore=shutil.ignore_patterns("__pycache__", "*.pyc", "bundle.py"))
-    shutil.copytree(ROOT / "sample_images", out / "sample_images",
-                    ignore=shutil.ignore_patterns("__pycache__", "*.pyc"))
+    shutil.copytree(
+        ROOT / "colorlab",
+        out / "colorlab",
+        ignore=shutil.ignore_patterns("__pycache__", "*.pyc", "bundle.py"),
+    )
+    shutil.copytree(
+        ROOT / "sample_images", out / "sample_images", ignore=shutil.ignore_patterns("__pycache__", "*.pyc")
+    )
     version = re.search(r'^version = "([^"]+)"', (ROOT / "pyproject.toml").read_text(), re.M).group(1)
     (out / "pyproject.toml").write_text(PYPROJECT.format(version=version, lab=_lab_extra()))
     shutil.copy(ROOT / "requirements" / "constraints.txt", out / "constraints.txt")
@@ -114,7 +123,9 @@ def check_forbidden(folder: str | Path) -> list[str]:
     problems = []
     for f in sorted(Path(folder).rglob("*")):
         rel = f.relative_to(folder)
-        if any(part in ("exercises", "grading", GRADER) or part.startswith("gradebook") for part in rel.parts):
+        if any(
+            part in ("exercises", "grading", GRADER) or part.startswith("gradebook") for part in rel.parts
+        ):
             problems.append(f"{rel}: not for students")
             continue
         if not f.is_file():

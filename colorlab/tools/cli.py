@@ -12,7 +12,7 @@ import cv2
 from ..config import CAMERA_TOPIC, FLIPS, FollowerConfig
 
 __all__ = [
-    "build_parser", "cmd_bench", "cmd_detect", "cmd_evaluate", "cmd_grade", "cmd_preflight",
+    "build_parser", "cmd_bench", "cmd_detect", "cmd_evaluate", "cmd_grade", "cmd_bundle", "cmd_preflight",
     "cmd_replay", "cmd_sim", "config_from_args", "main",
 ]
 
@@ -224,7 +224,7 @@ def cmd_bundle(args: argparse.Namespace) -> int:
     release = None
     with tempfile.TemporaryDirectory(prefix="colorlab-bundle-") as tmp:
         if args.assignments != "none":
-            import colorlab_grading as grading      # the instructor's side: release, then hand out
+            import colorlab_grading as grading  # the instructor's side: release, then hand out
 
             course = grading.course_at(tmp)
             names = (sorted(p.name for p in course.exercises.iterdir() if p.is_dir())

@@ -8,6 +8,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
+__all__ = ["LANGS", "NOTEBOOKS", "languages_present", "lesson_notebooks"]
+
 NOTEBOOKS = Path(__file__).resolve().parents[2] / "notebooks"
 LANGS = ("en", "ko")
 
@@ -21,8 +23,10 @@ def lesson_notebooks(lang: str = "en", notebooks: Path = NOTEBOOKS) -> list[Path
         return english
     own = {p.name: p for p in sorted((Path(notebooks) / lang).glob("[0-9][0-9]_*.ipynb"))}
     names = {p.name for p in english}
-    return sorted([own.get(p.name, p) for p in english] + [p for n, p in own.items() if n not in names],
-                  key=lambda p: p.name)
+    return sorted(
+        [own.get(p.name, p) for p in english] + [p for n, p in own.items() if n not in names],
+        key=lambda p: p.name,
+    )
 
 
 def languages_present(notebooks: Path = NOTEBOOKS) -> list[str]:
