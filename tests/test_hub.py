@@ -224,7 +224,7 @@ def test_lesson_updates_keep_the_students_edits(hub, tmp_path):
     assert run.returncode == 0 and "lessons up to date" in run.stderr, run.stderr
     mine = Path(f"/home/{s}/lessons/01_hsv.ipynb")
     nb = json.loads(mine.read_text())
-    nb["cells"].append({"cell_type": "markdown", "metadata": {}, "source": "my own notes on hue"})
+    nb["cells"].append({"cell_type": "markdown", "id": "mynotes", "metadata": {}, "source": "my own notes on hue"})
     run = hub.py_as(s, f"open({str(mine)!r}, 'w').write({json.dumps(nb)!r})")
     assert run.returncode == 0, run.stderr
     new = tmp_path / "notebooks"
@@ -233,7 +233,7 @@ def test_lesson_updates_keep_the_students_edits(hub, tmp_path):
         shutil.copy(src, new)
     changed = json.loads((new / "02_masks.ipynb").read_text())
     changed["cells"].insert(
-        0, {"cell_type": "markdown", "metadata": {}, "source": "updated by the instructor"}
+        0, {"cell_type": "markdown", "id": "updated", "metadata": {}, "source": "updated by the instructor"}
     )
     (new / "02_masks.ipynb").write_text(json.dumps(changed))
     shutil.copy(new / "00_setup_and_images.ipynb", new / "09_extra.ipynb")
