@@ -53,8 +53,7 @@ async def run_cells(hub, user: str, cells: list[str], timeout: float = 300) -> f
     from tornado.httpclient import HTTPRequest
     from tornado.websocket import websocket_connect
 
-    base = f"{hub.url}/user/{user}/api"
-    r = hub.api_raw("POST", f"{base}/kernels", json={"name": "python3"})
+    r = hub.api_raw("POST", f"/user/{user}/api/kernels", json={"name": "python3"})
     assert r.status_code == 201, r.text
     kid = r.json()["id"]
     ws_url = f"ws://127.0.0.1:{hub.port}/user/{user}/api/kernels/{kid}/channels"
@@ -111,16 +110,7 @@ def main(n: int = 8) -> int:
     if why:
         print(f"hub_capacity: skipped: {why}")
         return 0
-    import requests
-
     hub = hubharness.Hub(n, mem="2G", cpu=1.0)
-
-    def api_raw(method, url, **kw):
-        return requests.request(
-            method, url, headers={"Authorization": f"token {hub.token}"}, timeout=60, **kw
-        )
-
-    hub.api_raw = api_raw
     try:
         import psutil
 

@@ -108,6 +108,11 @@ class Hub:
             **kw,
         )
 
+    def api_raw(self, method: str, path: str, **kw) -> requests.Response:
+        """A request to any URL behind the proxy (a user's server), with the admin service token."""
+        return requests.request(method, f"{self.url}{path}", timeout=60,
+                                headers={"Authorization": f"token {self.token}"}, **kw)
+
     def wait(self, ok, seconds: float, what: str) -> None:
         deadline = time.monotonic() + seconds
         while True:

@@ -162,6 +162,14 @@ def test_class_round_trip(hub, tmp_path):
     one_machine = grading._scores(grading.course_at(single), A)
     assert {s: one_machine[s] for s in (a, b, c)} == {s: scores[s] for s in (a, b, c)}
 
+    # --- the formgrader: the instructor's server has it and sees the class; a student's has not ---
+    hub.spawn(hub.instructor)
+    fg = hub.api_raw("GET", f"/user/{hub.instructor}/formgrader/api/assignments")
+    assert fg.status_code == 200, fg.text[:500]
+    ex4 = [x for x in fg.json() if x["name"] == A]
+    assert ex4 and ex4[0]["num_submissions"] == 3, fg.text[:500]
+    assert hub.api_raw("GET", f"/user/{b}/formgrader/api/assignments").status_code == 404
+
     # --- what a student must never read, tried as student c's Unix user ---
     inbound = layout.exchange / "colorlab" / "inbound"
     a_submission = next(p for p in inbound.iterdir() if p.name.startswith(f"{a}+"))
