@@ -188,7 +188,11 @@ def install(
     (default: this one). Idempotent: a second run keeps the gradebook, submissions and homes."""
     _need_root()
     layout = Layout(root)
-    python = str(Path(env) / "bin" / "python") if env else sys.executable
+    # the servers' Python must be one every student may run: .venv-hub (./kit builds it from a
+    # system Python), not the kit's .venv, whose interpreter may live under /root
+    python = str(Path(env or ROOT / ".venv-hub") / "bin" / "python")
+    if not os.access(python, os.X_OK):
+        raise FileNotFoundError(f"{python}: no Python for the students' servers (./kit hub builds .venv-hub)")
     layout.root.mkdir(parents=True, exist_ok=True)
     os.chmod(layout.root, 0o755)
     try:
@@ -393,7 +397,7 @@ def main(argv: list[str] | None = None) -> int:
     sub = p.add_subparsers(dest="cmd", required=True)
     s = sub.add_parser("install")
     s.add_argument("--instructor", default="instructor", help="the instructor's Unix user (created)")
-    s.add_argument("--env", help="Python environment for the servers (default: the kit's .venv)")
+    s.add_argument("--env", help="Python environment for the servers (default: the kit's .venv-hub)")
     s = sub.add_parser("add-students")
     s.add_argument("roster", help="CSV: name,lang (lang en or ko; default en)")
     sub.add_parser("start")

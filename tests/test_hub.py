@@ -162,6 +162,12 @@ def test_class_round_trip(hub, tmp_path):
     one_machine = grading._scores(grading.course_at(single), A)
     assert {s: one_machine[s] for s in (a, b, c)} == {s: scores[s] for s in (a, b, c)}
 
+    # --- the idle culler runs as a hub service and reads the users' activity ---
+    assert any(
+        "GET /hub/api/users" in ln and "(idle-culler@127.0.0.1)" in ln and " 200 " in ln
+        for ln in hub.log_path.read_text().splitlines()
+    )
+
     # --- the formgrader: the instructor's server has it and sees the class; a student's has not ---
     hub.spawn(hub.instructor)
     fg = hub.api_raw("GET", f"/user/{hub.instructor}/formgrader/api/assignments")
@@ -232,7 +238,9 @@ def test_lesson_updates_keep_the_students_edits(hub, tmp_path):
     assert run.returncode == 0 and "lessons up to date" in run.stderr, run.stderr
     mine = Path(f"/home/{s}/lessons/01_hsv.ipynb")
     nb = json.loads(mine.read_text())
-    nb["cells"].append({"cell_type": "markdown", "id": "mynotes", "metadata": {}, "source": "my own notes on hue"})
+    nb["cells"].append(
+        {"cell_type": "markdown", "id": "mynotes", "metadata": {}, "source": "my own notes on hue"}
+    )
     run = hub.py_as(s, f"open({str(mine)!r}, 'w').write({json.dumps(nb)!r})")
     assert run.returncode == 0, run.stderr
     new = tmp_path / "notebooks"

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import copy
 import json
+import os
 import re
 import subprocess
 import sys
@@ -194,3 +195,39 @@ def test_the_image_installs_from_the_pins():
     assert off == {}, off
     unpinned = sorted(n for n in installed if n not in pins and n not in ("colorlab", "pip", "setuptools"))
     assert unpinned == [], unpinned
+
+
+def test_bad_rosters_are_refused_before_any_account_is_made(tmp_path):
+    sys.path.insert(0, str(ROOT / "hub"))
+    import classhub
+
+    if os.geteuid() != 0:
+        pytest.skip("add-students needs root")
+    layout = classhub.Layout(tmp_path)
+    layout.save({"students": {}})
+    with pytest.raises(ValueError, match="language 'fr' is not one of en, ko"):
+        classhub.add_students(layout, [("clhzzfr", "fr")])
+    with pytest.raises(ValueError, match="a Unix user name is letters, digits"):
+        classhub.add_students(layout, [("1bad name", "en")])
+    assert layout.settings()["students"] == {}
+    roster = tmp_path / "roster.csv"
+    roster.write_text("name,lang\n# a comment\nkim,ko\nlee\n")
+    assert classhub.read_roster(roster) == [("kim", "ko"), ("lee", "en")]
+
+
+def test_lessons_for_a_language_fall_back_to_english(tmp_path):
+    from colorlab.tools.lessons import languages_present, lesson_notebooks
+
+    nbs = tmp_path / "notebooks"
+    (nbs / "ko").mkdir(parents=True)
+    for name in ("00_a.ipynb", "01_b.ipynb"):
+        (nbs / name).write_text("{}")
+    (nbs / "ko" / "01_b.ipynb").write_text("{}")
+    assert [p.relative_to(nbs).as_posix() for p in lesson_notebooks("ko", nbs)] == [
+        "00_a.ipynb",
+        "ko/01_b.ipynb",
+    ]
+    assert [p.name for p in lesson_notebooks("en", nbs)] == ["00_a.ipynb", "01_b.ipynb"]
+    assert languages_present(nbs) == ["en", "ko"]
+    with pytest.raises(ValueError, match="unknown lesson language 'fr'"):
+        lesson_notebooks("fr", nbs)
