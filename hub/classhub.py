@@ -228,6 +228,14 @@ def install(
     layout.state.mkdir(exist_ok=True)
     os.chmod(layout.state, 0o700)
 
+    # nbgrader's formgrader works only on a course inside the server's root folder (it refuses a
+    # course root that is "../" from it): the instructor's home gets a link to the course
+    pw = pwd.getpwnam(instructor)
+    link = Path(pw.pw_dir) / "course"
+    if not link.is_symlink():
+        link.symlink_to(layout.course)
+        os.lchown(link, pw.pw_uid, pw.pw_gid)
+
     # per-role Jupyter config the spawner points each server at (JUPYTER_CONFIG_PATH)
     for cfg, nbg in (
         (layout.student_config, STUDENT_NBGRADER),
@@ -238,7 +246,7 @@ def install(
             nbg.format(
                 course=COURSE_ID,
                 exchange=str(layout.exchange),
-                course_root=str(layout.course),
+                course_root=str(link),
                 source=str(layout.source),
             )
         )

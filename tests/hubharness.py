@@ -202,7 +202,8 @@ class Hub:
             print(f"--- hub log (last lines) ---\n{self.tail(6000)}")  # pytest shows it on failure
         for p, mode in self.saved_modes.items():
             os.chmod(p, stat.S_IMODE(mode))
-        shutil.rmtree(self.dir, ignore_errors=True)
+        if not os.environ.get("COLORLAB_HUB_KEEP"):
+            shutil.rmtree(self.dir, ignore_errors=True)
         try:
             grp.getgrnam(classhub.INSTRUCTORS)
             if not grp.getgrnam(classhub.INSTRUCTORS).gr_mem:
