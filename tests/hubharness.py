@@ -202,7 +202,7 @@ class Hub:
             print(f"--- hub log (last lines) ---\n{self.tail(6000)}")  # pytest shows it on failure
         for p, mode in self.saved_modes.items():
             os.chmod(p, stat.S_IMODE(mode))
-        if not os.environ.get("COLORLAB_HUB_KEEP"):
+        if not os.environ.get("COLORLAB_HUB_KEEP"):  # set it to keep the hub folder and log to look at
             shutil.rmtree(self.dir, ignore_errors=True)
         try:
             grp.getgrnam(classhub.INSTRUCTORS)
