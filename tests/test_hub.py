@@ -85,9 +85,9 @@ def test_class_round_trip(hub, tmp_path):
     assert sorted(p.name for p in lessons_b.glob("*.ipynb")) == sorted(
         p.name for p in hubharness.classhub.lesson_notebooks("ko")
     )
-    assert lessons_b.stat().st_uid == os.stat(f"/home/{b}").st_uid
+    assert lessons_b.stat().st_uid == os.stat(f"/home/{b}").st_uid  # the student's own files
     if list((ROOT / "notebooks" / "ko").glob("01_*.ipynb")):  # the Korean lessons, where they exist
-        assert any("\uac00" <= ch <= "\ud7a3" for ch in (lessons_b / "01_hsv.ipynb").read_text())  # the student's own files
+        assert any("\uac00" <= ch <= "\ud7a3" for ch in (lessons_b / "01_hsv.ipynb").read_text())
 
     # --- per-student limits: the server sits in its own cgroup with the configured limit ---
     pid = hub.server_pid(b)
