@@ -70,7 +70,7 @@ def _strip_outputs(src: Path, dest: Path) -> None:
 
 def _lab_extra() -> str:
     text = (ROOT / "pyproject.toml").read_text()
-    m = re.search(r"^lab = (\[.*\])$", text, re.M)
+    m = re.search(r"^lab = (\[.*?\])", text, re.M | re.S)      # one line or several
     if not m:
         raise ValueError("pyproject.toml has no 'lab' extra to give the bundle")
     return m.group(1)
