@@ -76,7 +76,9 @@ def test_bundle_leaks_nothing(built):
     every = RELEASED + ["ex2_morphology", "ex3_contours", "ex5_follower"]
     hidden = [line for a in every for line in _master_lines(a, "HIDDEN TESTS")]
     solutions = [line for a in every for line in _master_lines(a, "SOLUTION")]
-    assert len(hidden) > 10 and len(solutions) > 10  # the masters do have both
+    # (since issue 12 most hidden checks live in the grader, grading/colorlab_grading/, which the
+    # bundle leaves out whole; the masters keep a few hidden lines)
+    assert hidden and len(solutions) > 10
     for name in z.namelist():
         parts = Path(name).parts
         assert not {"exercises", "grading", "colorlab_grading", "tests", "robot"} & set(parts), name
