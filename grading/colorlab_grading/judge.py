@@ -165,7 +165,12 @@ class JudgedExecute(Execute):
         probe.write_cases(host, [(c.fn, c.args) for c in cases])
         uid = os.environ.get("COLORLAB_SANDBOX_UID")
         if self.kernel_name == SANDBOX_KERNEL and uid:
-            os.chown(host, int(uid), -1)  # the kernel writes its answers next to the cases
+            # readable whatever the grader's umask (the hub's is 007); the kernel writes its
+            # answers next to the cases
+            for f in host.rglob("*"):
+                os.chmod(f, 0o755 if f.is_dir() else 0o644)
+            os.chmod(host, 0o755)
+            os.chown(host, int(uid), -1)
         source = cell.source
         cell.source = probe.kernel_code(inside)
         try:

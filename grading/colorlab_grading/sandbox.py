@@ -172,7 +172,8 @@ def runtime_base() -> Path:
     for base in ("/run", "/var/tmp"):
         if os.access(base, os.W_OK):
             d = Path(base) / "colorlab-grading"
-            d.mkdir(mode=0o711, exist_ok=True)
+            d.mkdir(exist_ok=True)
+            os.chmod(d, 0o711)      # explicit: a caller's umask (the hub's is 007) must not close it
             return d
     raise RuntimeError("no writable /run or /var/tmp for the grading jobs' runtime folders")
 
@@ -244,7 +245,8 @@ def launch(connection_file: str) -> None:
             pass
     scratch = scratch_for(conn)
     shutil.rmtree(scratch, ignore_errors=True)
-    scratch.mkdir(mode=0o755)  # bwrap (root without capabilities) must enter it
+    scratch.mkdir()
+    os.chmod(scratch, 0o755)  # bwrap (root without capabilities) must enter it, whatever the umask
     os.chown(scratch, uid, pwd.getpwuid(uid).pw_gid)
     # The kernel creates its ipc sockets ("<connection stem>-ipc-<port>") next to the connection
     # file, so the job's runtime folder belongs to the job's grader user; leftovers are removed
