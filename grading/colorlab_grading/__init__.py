@@ -15,6 +15,7 @@ read-only view of the system, limits); graded cells are judged in the grader's p
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 import re
@@ -230,7 +231,6 @@ def autograde(course: Course, assignment: str, jobs: int = 2, sandbox: bool | No
         raise RuntimeError("--sandbox on: refusing to grade, this machine cannot give the student's "
                            "kernel: " + "; ".join(caps.missing))
     use_sandbox = bool(caps and caps.ok)
-    uids = sb.ensure_users(max(1, jobs)) if use_sandbox else []
     per_cell = cell_timeout or int(os.environ.get("COLORLAB_CELL_TIMEOUT", "60"))
     done: list[str] = []
     start_all = time.monotonic()
@@ -241,12 +241,16 @@ def autograde(course: Course, assignment: str, jobs: int = 2, sandbox: bool | No
     def grade_chunk(slot_group: tuple[int, list[str]]) -> None:
         """One nbgrader process for a group of students (all but the other groups' ids): its
         start-up is paid once per group, and one student's failure stays with that student.
-        Each group's kernels run as that group's own grader user, in its own runtime folder."""
-        slot, group = slot_group
+        Each group's kernels run as a grader user no other job on this machine holds meanwhile
+        (sandbox.lease), in its own runtime folder."""
+        _, group = slot_group
         if not group:
             return
         others = ",".join(sid for sid in students if sid not in group)
-        with tempfile.TemporaryDirectory(prefix="colorlab-grade-") as tmp:
+        with contextlib.ExitStack() as stack:
+            tmp = stack.enter_context(tempfile.TemporaryDirectory(prefix="colorlab-grade-"))
+            # this job's own grader user, held (machine-wide) for as long as its nbgrader runs
+            uid = stack.enter_context(sb.lease()) if use_sandbox else None
             runtime = Path(tempfile.mkdtemp(prefix="job-", dir=sb.runtime_base())) if use_sandbox \
                 else Path(tmp) / "runtime"
             runtime.mkdir(exist_ok=True)
@@ -257,7 +261,7 @@ def autograde(course: Course, assignment: str, jobs: int = 2, sandbox: bool | No
                 args.append(f"--CourseDirectory.student_id_exclude={others}")
             if use_sandbox:
                 env["JUPYTER_PATH"] = str(Path(tmp) / "jupyter")
-                env["COLORLAB_SANDBOX_UID"] = str(uids[slot])
+                env["COLORLAB_SANDBOX_UID"] = str(uid)
                 args += [f"--Execute.kernel_name={sb.write_kernelspec(Path(tmp) / 'jupyter')}",
                          "--KernelManager.transport=ipc",
                          f"--KernelManager.connection_file={runtime / 'kernel.json'}"]

@@ -218,16 +218,17 @@ class JudgedExecute(Execute):
         self.execute_cell(cell, 0, store_history=False)
 
     def _stop_strays(self, gid: str) -> None:
-        """Kill processes the student's code left running (sandbox only: they run as the job's
-        grader user, so every such process that is not the kernel is a stray)."""
-        uid = os.environ.get("COLORLAB_SANDBOX_UID")
-        if self.kernel_name != SANDBOX_KERNEL or not uid or self.km is None:
+        """Kill processes the student's code left running (sandbox only). A stray is any process
+        in the kernel's own PID namespace other than the kernel (nothing started inside can
+        leave it); the uid alone would also name another job's kernel, were the user shared."""
+        if self.kernel_name != SANDBOX_KERNEL or self.km is None:
             return
         proc = getattr(getattr(self.km, "provisioner", None), "process", None)
         if proc is None:
             return
-        kernel = {int(p) for p in _children(proc.pid)}
-        strays = [pid for pid in _pids_of(int(uid)) if pid not in kernel]
+        kernel = {int(p) for p in _children(proc.pid)}  # bwrap's child: pid 1 of the namespace
+        spaces = {ns for ns in map(_pid_ns, kernel) if ns is not None} - {_pid_ns(os.getpid())}
+        strays = [pid for pid, ns in _all_pid_ns() if ns in spaces and pid not in kernel]
         for pid in strays:
             try:
                 os.kill(pid, signal.SIGKILL)
@@ -259,19 +260,21 @@ def _children(pid: int) -> list[str]:
         return []
 
 
-def _pids_of(uid: int) -> list[int]:
+def _pid_ns(pid: int) -> int | None:
+    """The inode of the PID namespace pid lives in (None when it is gone)."""
+    try:
+        return os.stat(f"/proc/{pid}/ns/pid").st_ino
+    except OSError:
+        return None
+
+
+def _all_pid_ns() -> list[tuple[int, int]]:
     out = []
     for p in Path("/proc").iterdir():
-        if not p.name.isdigit():
-            continue
-        try:
-            for line in (p / "status").read_text().splitlines():
-                if line.startswith("Uid:"):
-                    if int(line.split()[1]) == uid:
-                        out.append(int(p.name))
-                    break
-        except OSError:
-            continue
+        if p.name.isdigit():
+            ns = _pid_ns(int(p.name))
+            if ns is not None:
+                out.append((int(p.name), ns))
     return out
 
 

@@ -21,10 +21,16 @@ Why these choices (all measured on this machine, see the README's isolation sect
   user: an unprivileged bwrap could not bind a Python installed under /root (0700).
 - RLIMIT_NPROC counts per real uid, so every parallel job gets its own grader user: one
   student's fork flood cannot use up another's process budget.
+- A grader user belongs to one job at a time on the whole machine (`lease`: a flock per user),
+  not to a job number: two gradings at once (two courses, the hub and a teacher's shell)
+  would otherwise start kernels as the same user, and one job's clean-up of that user's
+  processes (at each kernel start, see launch) would kill the other job's kernel.
 """
 
 from __future__ import annotations
 
+import contextlib
+import fcntl
 import json
 import os
 import pwd
@@ -32,6 +38,8 @@ import resource
 import shutil
 import subprocess
 import sys
+import time
+from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -82,6 +90,33 @@ def ensure_users(n: int) -> list[int]:
             raise RuntimeError(f"useradd {name} failed: {run.stderr.strip()}")
         uids.append(pwd.getpwnam(name).pw_uid)
     return uids
+
+
+@contextlib.contextmanager
+def lease(deadline_s: float = 3600.0) -> Iterator[int]:
+    """The uid of a grader user no other job on this machine holds, held until the block ends.
+
+    Each of colorlab-grade1..MAX_JOBS has a lock file in the runtime base; the first one that
+    can be flocked is this job's (a flock ends with its process, so a crashed grader frees
+    its user). When all are held, waits (bounded by deadline_s) for one to be freed."""
+    base = runtime_base()
+    end = time.monotonic() + deadline_s
+    while True:
+        for slot in range(1, MAX_JOBS + 1):
+            fd = os.open(base / f"{user_name(slot)}.lock", os.O_RDWR | os.O_CREAT, 0o600)
+            try:
+                fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except BlockingIOError:
+                os.close(fd)
+                continue
+            try:
+                yield ensure_users(slot)[-1]
+            finally:
+                os.close(fd)  # releases the flock
+            return
+        if time.monotonic() > end:
+            raise RuntimeError(f"all {MAX_JOBS} grader users stayed busy for {deadline_s:.0f} s")
+        time.sleep(0.5)
 
 
 def ro_paths() -> list[str]:
