@@ -255,6 +255,10 @@ def _pids_of(uid: int) -> list[int]:
 
 def launch(connection_file: str) -> None:
     """Become the kernel: scratch folder, limits, grader user, then exec bwrap + ipykernel."""
+    # A known umask, not the grader's: the class hub grades under umask 007, which made the
+    # scratch folder 0750 and bwrap (root without capabilities) could not enter it, so every
+    # kernel died at its start. The kernel's own files get the same usual umask.
+    os.umask(0o022)
     uid = int(os.environ["COLORLAB_SANDBOX_UID"])
     conn = Path(connection_file).resolve()
     runtime = conn.parent
