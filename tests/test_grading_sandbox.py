@@ -279,3 +279,35 @@ def test_the_launcher_never_hands_a_shared_folder_to_a_grader_user(tmp_path):
     for p, st in before:
         now = p.stat()
         assert (now.st_uid, stat.S_IMODE(now.st_mode)) == (st.st_uid, stat.S_IMODE(st.st_mode)), p
+
+
+@needs_sandbox
+def test_two_gradings_at_once_under_umask_007_each_get_their_own_grades(tmp_path):
+    """Two classes graded at the same moment (as the hub and a teacher's shell may), under the
+    hub's umask 007: each job holds its own grader user, so neither grading's clean-up kills the
+    other's kernels, and the sandbox does not depend on the grader's umask."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    courses = []
+    for name in ("one", "two"):
+        course = grading.course_at(tmp_path / name)
+        grading.release(course, [A])
+        up = tmp_path / f"up-{name}"
+        up.mkdir()
+        for sid in ("alice", "looper"):
+            nbformat.write(student_copy(course, A, RULE_CLASS[sid]), up / f"{sid}.ipynb")
+        grading.collect(course, up, A)
+        courses.append(course)
+    def grade(c):
+        return grading.autograde(c, A, jobs=2, sandbox=True, cell_timeout=10, progress=lambda m: None)
+
+    old = os.umask(0o007)
+    try:
+        with ThreadPoolExecutor(2) as pool:
+            runs = list(pool.map(grade, courses))
+    finally:
+        os.umask(old)
+    for res in runs:
+        got = {r.student: r for r in res}
+        assert got["alice"].score == 5 and got["alice"].attention == []
+        assert got["looper"].score == 5 and any("time limit" in n for n in got["looper"].attention)
