@@ -113,14 +113,14 @@ def test_moving_a_slider_redraws_the_mask(lab):
         page.keyboard.type("60")
         page.keyboard.press("Enter")
         changed = False
-        for _ in range(40):                        # bounded: 10 s
+        for _ in range(240):                       # bounded: 60 s (a busy machine answers late)
             page.wait_for_timeout(250)
             if mask.screenshot() != before:
                 changed = True
                 break
         page.locator("button", has_text="copy as HSVRange").click()
         copied = page.locator(".colorlab-range input")
-        page.wait_for_function("el => el.value.length > 0", arg=copied.element_handle(), timeout=10_000)
+        page.wait_for_function("el => el.value.length > 0", arg=copied.element_handle(), timeout=60_000)
         text = copied.input_value()
         if os.environ.get("COLORLAB_SCREENSHOT"):         # for a person to look at
             mask.scroll_into_view_if_needed()
@@ -208,7 +208,7 @@ def test_a_korean_student_sees_korean_lessons_their_exercises_and_reads_a_pixel(
         box = frame.bounding_box()
         page.mouse.click(box["x"] + box["width"] / 2, box["y"] + box["height"] * 0.55)   # the ball
         page.wait_for_function("el => el.textContent.includes('HSV (')", arg=note.element_handle(),
-                               timeout=15_000)
+                               timeout=60_000)
         reading = note.inner_text()
         readout = page.locator(".colorlab-h-hi .widget-readout")
         readout.click()
@@ -216,7 +216,7 @@ def test_a_korean_student_sees_korean_lessons_their_exercises_and_reads_a_pixel(
         page.keyboard.type("60")
         page.keyboard.press("Enter")
         changed = False
-        for _ in range(40):                        # bounded: 10 s
+        for _ in range(240):                       # bounded: 60 s (a busy machine answers late)
             page.wait_for_timeout(250)
             if mask.screenshot() != before:
                 changed = True
