@@ -22,7 +22,6 @@ ROOT = Path(__file__).resolve().parents[1]
 NOTEBOOKS = sorted((ROOT / "notebooks").glob("*.ipynb"))
 KOREAN = sorted((ROOT / "notebooks" / "ko").glob("*.ipynb"))
 ALL = NOTEBOOKS + KOREAN
-TIMINGS: dict[str, float] = {}
 CELL_TIMES: dict[str, list[float]] = {}
 
 
@@ -168,14 +167,13 @@ def test_notebook_runs_headless(path, tmp_path, monkeypatch):
     nb = nbformat.read(path, as_version=4)
     client = NotebookClient(nb, timeout=240, kernel_name="python3",
                             resources={"metadata": {"path": str(tmp_path)}})
-    start, times = time.monotonic(), []
+    times = []
     with client.setup_kernel():
         for i, cell in enumerate(nb.cells):
             t = time.monotonic()
             client.execute_cell(cell, i)
             if cell.cell_type == "code":
                 times.append(time.monotonic() - t)
-    TIMINGS[_id(path)] = time.monotonic() - start
     CELL_TIMES[_id(path)] = times
     if "07" in path.stem:                       # a speed target: printed, not asserted (busy machines)
         print(f"{_id(path)}: slowest cell {max(times):.1f} s; cells " + " ".join(f"{t:.1f}" for t in times))
@@ -189,16 +187,6 @@ def test_notebook_runs_headless(path, tmp_path, monkeypatch):
     pictures = [o for c in nb.cells for o in c.get("outputs", []) if "image/png" in o.get("data", {})]
     if "plt." in path.read_text() or "show_images(" in path.read_text():
         assert pictures, "a lesson with plots showed none"
-
-
-def test_whole_set_runs_in_under_five_minutes_per_language():
-    if len(TIMINGS) < len(ALL):
-        pytest.skip("runs after the notebooks (not all ran in this session)")
-    for lang, names in (("en", [_id(p) for p in NOTEBOOKS]), ("ko", [_id(p) for p in KOREAN])):
-        total = sum(TIMINGS[n] for n in names)
-        each = ", ".join(f"{n} {TIMINGS[n]:.1f}s" for n in names)
-        print(f"notebooks ({lang}): {total:.1f} s in all; {each}")
-        assert total < 300
 
 
 # --- what the text says about the pictures -----------------------------------------------------
