@@ -93,6 +93,21 @@ def run_all_until(page, menu: str, item, target, seconds: float = 240.0):
                 return
 
 
+def set_hue_high_and_see_the_mask_change(page, mask, before: bytes, value: int) -> bool:
+    """Type a value into the hue-high slider's box, as a student does; True once the mask image
+    differs from `before` (bounded: 60 s, a busy machine answers late)."""
+    readout = page.locator(".colorlab-h-hi .widget-readout")
+    readout.click()
+    page.keyboard.press("Control+A")
+    page.keyboard.type(str(value))
+    page.keyboard.press("Enter")
+    for _ in range(240):
+        page.wait_for_timeout(250)
+        if mask.screenshot() != before:
+            return True
+    return False
+
+
 def test_moving_a_slider_redraws_the_mask(lab):
     from playwright.sync_api import sync_playwright
 
@@ -107,17 +122,7 @@ def test_moving_a_slider_redraws_the_mask(lab):
         run_all_until(page, "Run", "Run All Cells", mask)
         page.wait_for_timeout(500)
         before = mask.screenshot()
-        readout = page.locator(".colorlab-h-hi .widget-readout")
-        readout.click()
-        page.keyboard.press("Control+A")
-        page.keyboard.type("60")
-        page.keyboard.press("Enter")
-        changed = False
-        for _ in range(240):                       # bounded: 60 s (a busy machine answers late)
-            page.wait_for_timeout(250)
-            if mask.screenshot() != before:
-                changed = True
-                break
+        changed = set_hue_high_and_see_the_mask_change(page, mask, before, 60)
         page.locator("button", has_text="copy as HSVRange").click()
         copied = page.locator(".colorlab-range input")
         page.wait_for_function("el => el.value.length > 0", arg=copied.element_handle(), timeout=60_000)
@@ -210,17 +215,7 @@ def test_a_korean_student_sees_korean_lessons_their_exercises_and_reads_a_pixel(
         page.wait_for_function("el => el.textContent.includes('HSV (')", arg=note.element_handle(),
                                timeout=60_000)
         reading = note.inner_text()
-        readout = page.locator(".colorlab-h-hi .widget-readout")
-        readout.click()
-        page.keyboard.press("Control+A")
-        page.keyboard.type("60")
-        page.keyboard.press("Enter")
-        changed = False
-        for _ in range(240):                       # bounded: 60 s (a busy machine answers late)
-            page.wait_for_timeout(250)
-            if mask.screenshot() != before:
-                changed = True
-                break
+        changed = set_hue_high_and_see_the_mask_change(page, mask, before, 60)
         browser.close()
     assert "BGR (" in reading and "범위" in reading, reading
     assert changed, "the mask image did not change after the slider moved"
