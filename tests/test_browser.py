@@ -77,6 +77,11 @@ def run_all_until(page, menu: str, item, target, seconds: float = 240.0):
     most every 30 s, until the bounded deadline."""
     deadline = time.monotonic() + seconds
     while True:
+        # a dialog JupyterLab opens on a slow start (e.g. picking the kernel) takes the clicks:
+        # accept its default, as a student would
+        dialog = page.locator(".jp-Dialog .jp-mod-accept")
+        if dialog.count():
+            dialog.first.click()
         page.locator(".jp-Cell.jp-CodeCell").first.click()        # focus the notebook
         page.locator(".lm-MenuBar-itemLabel", has_text=menu).first.click()
         page.locator(".lm-Menu-itemLabel", has_text=item).first.click()
