@@ -32,6 +32,19 @@ def free_port() -> int:
         return s.getsockname()[1]
 
 
+def _wait_lab(proc, url, token, log_path, deadline_s=180):
+    deadline = time.monotonic() + deadline_s
+    while True:
+        try:
+            req = urllib.request.Request(f"{url}/api/status", headers={"Authorization": f"token {token}"})
+            urllib.request.urlopen(req, timeout=2).read()
+            return
+        except OSError:
+            if proc.poll() is not None or time.monotonic() > deadline:
+                pytest.fail("JupyterLab did not start:\n" + Path(log_path).read_text()[-3000:])
+            time.sleep(0.5)
+
+
 @pytest.fixture
 def lab(tmp_path):
     if not Path(CHROMIUM).exists():
@@ -51,17 +64,12 @@ def lab(tmp_path):
          *(["--allow-root"] if os.geteuid() == 0 else [])],
         env=env, stdout=log, stderr=subprocess.STDOUT, cwd=root)
     url = f"http://127.0.0.1:{port}"
-    deadline = time.monotonic() + 90
-    while True:
-        try:
-            req = urllib.request.Request(f"{url}/api/status", headers={"Authorization": f"token {token}"})
-            urllib.request.urlopen(req, timeout=2).read()
-            break
-        except OSError:
-            if proc.poll() is not None or time.monotonic() > deadline:
-                log.close()
-                pytest.fail("JupyterLab did not start:\n" + (tmp_path / "lab.log").read_text()[-2000:])
-            time.sleep(0.5)
+    try:
+        _wait_lab(proc, url, token, tmp_path / "lab.log", deadline_s=90)
+    except BaseException:
+        proc.kill()
+        log.close()
+        raise
     yield url, token
     proc.terminate()
     try:
@@ -138,19 +146,6 @@ def test_moving_a_slider_redraws_the_mask(lab):
         browser.close()
     assert changed, "the mask image did not change after the slider moved"
     assert text == "HSVRange((170, 100, 80), (60, 255, 255))"
-
-
-def _wait_lab(proc, url, token, log_path, deadline_s=180):
-    deadline = time.monotonic() + deadline_s
-    while True:
-        try:
-            req = urllib.request.Request(f"{url}/api/status", headers={"Authorization": f"token {token}"})
-            urllib.request.urlopen(req, timeout=2).read()
-            return
-        except OSError:
-            if proc.poll() is not None or time.monotonic() > deadline:
-                pytest.fail("JupyterLab did not start:\n" + Path(log_path).read_text()[-3000:])
-            time.sleep(0.5)
 
 
 @pytest.fixture
