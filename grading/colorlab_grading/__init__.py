@@ -268,33 +268,39 @@ def autograde(course: Course, assignment: str, jobs: int = 2, sandbox: bool | No
             cmd = [sys.executable, "-m", "nbgrader", *args]
             proc = subprocess.Popen(cmd, cwd=course.root, env=env, stdout=subprocess.PIPE,
                                     stderr=subprocess.STDOUT, text=True)
-            # A backstop beyond the per-cell timeouts: a silent hang cannot hold the batch.
-            killed = threading.Event()
-
-            def stop() -> None:
-                killed.set()
-                proc.kill()
-
-            timer = threading.Timer((per_cell * 12 + 60) * len(group) + 60, stop)
-            timer.start()
-            current = None
+            state: dict = {"current": None}
             seen: dict[str, list[str]] = {}
-            assert proc.stdout is not None
-            for line in proc.stdout:
-                m = re.search(r"submitted/([^/]+)/", line) if "Sanitizing" in line else None
-                if m and m.group(1) != current:
-                    if current is not None:
-                        _tick(current)
-                    current = m.group(1)
-                if current is not None:
-                    seen.setdefault(current, []).append(line)
-                if "error processing assignment" in line:
-                    sid = re.search(r"for student '([^']+)'", line)
-                    if sid:
-                        failed[sid.group(1)] = _why("".join(seen.get(sid.group(1), [])))
-            proc.wait()
-            timer.cancel()
-            if killed.is_set():
+
+            def read() -> None:
+                """Follow nbgrader's log: who is being graded now, and who it gave up on."""
+                assert proc.stdout is not None
+                for line in proc.stdout:
+                    m = re.search(r"submitted/([^/]+)/", line) if "Sanitizing" in line else None
+                    if m and m.group(1) != state["current"]:
+                        if state["current"] is not None:
+                            _tick(state["current"])
+                        state["current"] = m.group(1)
+                    if state["current"] is not None:
+                        seen.setdefault(state["current"], []).append(line)
+                    if "error processing assignment" in line:
+                        sid = re.search(r"for student '([^']+)'", line)
+                        if sid:
+                            failed[sid.group(1)] = _why("".join(seen.get(sid.group(1), [])))
+
+            reader = threading.Thread(target=read, daemon=True)
+            reader.start()
+            # A backstop beyond the per-cell timeouts: a silent hang cannot hold the batch. Every
+            # wait here is bounded, the log's end included (a stray process could hold the pipe).
+            killed = False
+            try:
+                proc.wait(timeout=(per_cell * 12 + 60) * len(group) + 60)
+            except subprocess.TimeoutExpired:
+                killed = True
+                proc.kill()
+                proc.wait(timeout=60)
+            reader.join(timeout=30)
+            current = state["current"]
+            if killed or reader.is_alive():
                 for sid in group:
                     if sid not in done and sid != current:
                         failed.setdefault(sid, "grading took too long and was stopped")

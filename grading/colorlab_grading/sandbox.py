@@ -71,25 +71,43 @@ def ensure_users(n: int) -> list[int]:
     """uids of the grader users colorlab-grade1..n, created (system users, no home, no login)
     when missing. Creating them needs root; so does starting a kernel as one of them."""
     uids = []
-    for slot in range(1, n + 1):
-        name = user_name(slot)
-        try:
-            uids.append(pwd.getpwnam(name).pw_uid)
-            continue
-        except KeyError:
-            pass
-        if os.geteuid() != 0:
-            raise RuntimeError(f"the grader user {name} does not exist and only root can create it")
-        useradd = shutil.which("useradd") or "/usr/sbin/useradd"
-        run = subprocess.run(
-            [useradd, "--system", "--no-create-home", "--user-group", "--shell", "/usr/sbin/nologin", name],
-            capture_output=True,
-            text=True,
-        )
-        if run.returncode != 0 and "already exists" not in run.stderr:
-            raise RuntimeError(f"useradd {name} failed: {run.stderr.strip()}")
-        uids.append(pwd.getpwnam(name).pw_uid)
+    # One useradd at a time on the whole machine: two jobs creating their first users at once
+    # (two gradings starting together) raced on /etc/passwd, and a kernel started meanwhile died.
+    with _machine_lock("users"):
+        for slot in range(1, n + 1):
+            uids.append(_ensure_user(slot))
     return uids
+
+
+@contextlib.contextmanager
+def _machine_lock(name: str) -> Iterator[None]:
+    """A blocking flock in the runtime base, for work only one job may do at a time."""
+    fd = os.open(runtime_base() / f".{name}.lock", os.O_RDWR | os.O_CREAT, 0o600)
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX)
+        yield
+    finally:
+        os.close(fd)
+
+
+def _ensure_user(slot: int) -> int:
+    """The uid of colorlab-grade<slot>, created first if missing (call under the users lock)."""
+    name = user_name(slot)
+    try:
+        return pwd.getpwnam(name).pw_uid
+    except KeyError:
+        pass
+    if os.geteuid() != 0:
+        raise RuntimeError(f"the grader user {name} does not exist and only root can create it")
+    useradd = shutil.which("useradd") or "/usr/sbin/useradd"
+    run = subprocess.run(
+        [useradd, "--system", "--no-create-home", "--user-group", "--shell", "/usr/sbin/nologin", name],
+        capture_output=True,
+        text=True,
+    )
+    if run.returncode != 0 and "already exists" not in run.stderr:
+        raise RuntimeError(f"useradd {name} failed: {run.stderr.strip()}")
+    return pwd.getpwnam(name).pw_uid
 
 
 @contextlib.contextmanager
@@ -276,6 +294,11 @@ def launch(connection_file: str) -> None:
             os.kill(pid, 9)
         except OSError:
             pass
+    # ... and gone: until they are reaped they count against this user's RLIMIT_NPROC, and the
+    # new kernel could not start its threads (bounded: a process stuck in the kernel is left).
+    end = time.monotonic() + 5
+    while _pids_of(uid) and time.monotonic() < end:
+        time.sleep(0.05)
     for p in runtime.iterdir():  # anything an earlier student's kernel left behind
         try:
             if p.lstat().st_uid == uid:

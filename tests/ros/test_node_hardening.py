@@ -177,12 +177,18 @@ def test_a_second_follower_with_the_same_name_refuses_to_start(ros):
         t.feed(LEFT, 0.3)
     assert second.proc.poll() == 2, second.log()
     assert "another node named /color_follower_node is already running" in second.log()
-    t.status.clear()
-    cmds = steady(t, LEFT, 1.5)
-    assert cmds and cmds[-1].angular > 0.1 and first.proc.poll() is None
-    frames = status(t)["frames"]
-    # one follower answers: about one command per frame, not two
-    assert len([c for c in t.cmds if not zero(c)]) <= frames + 2
+    # once the second has gone, one follower answers: one command per frame sent, not two
+    # (counted from here: before it stepped down, the second may have answered a few itself)
+    t.spin(0.3)
+    mark, sent, end = time.monotonic(), 0, time.monotonic() + 1.5
+    while time.monotonic() < end:
+        t.publish(LEFT)
+        sent += 1
+        t.spin(1 / 15)
+    t.spin(0.3)
+    answers = [c for c in t.cmds_after(mark) if not zero(c)]
+    assert answers and answers[-1].angular > 0.1 and first.proc.poll() is None
+    assert sent // 2 <= len(answers) <= sent + 1, (len(answers), sent)
 
 
 def test_a_restart_right_after_a_crash_is_not_refused(ros):
