@@ -311,3 +311,33 @@ def test_two_gradings_at_once_under_umask_007_each_get_their_own_grades(tmp_path
         got = {r.student: r for r in res}
         assert got["alice"].score == 5 and got["alice"].attention == []
         assert got["looper"].score == 5 and any("time limit" in n for n in got["looper"].attention)
+
+
+@needs_sandbox
+def test_a_kernel_that_will_not_exit_holds_nothing_up_and_is_gone_after(tmp_path):
+    """A kernel that sleeps in an exit handler outlives jupyter_client's kill: that kill reaches
+    bwrap only (setpriv's change of user clears the kernel's parent-death signal). It held
+    nbgrader's log pipe open, and the grading waited on it for good. Now the job's grader user
+    is emptied when its nbgrader ends, and the grading goes on."""
+    course = grading.course_at(tmp_path / "linger")
+    grading.release(course, [A])
+    up = tmp_path / "up"
+    up.mkdir()
+    lingers = _append("import atexit, time\natexit.register(time.sleep, 10_000)\n")
+    for sid, edit in {"lingerer": lingers, "alice": CLASS["alice"]}.items():
+        nbformat.write(student_copy(course, A, edit), up / f"{sid}.ipynb")
+    grading.collect(course, up, A)
+    res = {r.student: r for r in grading.autograde(course, A, jobs=1, sandbox=True, cell_timeout=10,
+                                                     progress=lambda m: None)}
+    assert res["lingerer"].score == 5 and res["alice"].score == 5
+    left = [p for slot in range(1, sandbox.MAX_JOBS + 1)
+            for p in sandbox._pids_of(_uid_or_none(sandbox.user_name(slot)))]
+    assert left == []
+
+
+def _uid_or_none(name):
+    import pwd
+    try:
+        return pwd.getpwnam(name).pw_uid
+    except KeyError:
+        return -1

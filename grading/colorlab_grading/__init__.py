@@ -298,6 +298,8 @@ def autograde(course: Course, assignment: str, jobs: int = 2, sandbox: bool | No
                 killed = True
                 proc.kill()
                 proc.wait(timeout=60)
+            if use_sandbox:
+                sb.empty_user(uid)  # a kernel that would not exit still holds the log open
             reader.join(timeout=30)
             current = state["current"]
             if killed or reader.is_alive():

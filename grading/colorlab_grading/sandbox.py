@@ -271,6 +271,26 @@ def _pids_of(uid: int) -> list[int]:
     return out
 
 
+def empty_user(uid: int, wait_s: float = 5.0) -> None:
+    """SIGKILL every process of a grader user and wait (bounded) until they are gone.
+
+    Safe because a job holds its user alone (lease). Needed because a kernel can outlive the
+    kill jupyter_client gives it: that kill reaches bwrap, and setpriv's change of user cleared
+    the kernel's parent-death signal, so a kernel sleeping in an exit handler lived on, holding
+    nbgrader's log pipe. Until they are reaped they also count against RLIMIT_NPROC."""
+    end = time.monotonic() + wait_s
+    while True:
+        pids = _pids_of(uid)
+        if not pids or time.monotonic() > end:
+            return
+        for pid in pids:
+            try:
+                os.kill(pid, 9)
+            except OSError:
+                pass
+        time.sleep(0.05)
+
+
 def launch(connection_file: str) -> None:
     """Become the kernel: scratch folder, limits, grader user, then exec bwrap + ipykernel."""
     # A known umask, not the grader's: the class hub grades under umask 007, which made the
@@ -289,16 +309,7 @@ def launch(connection_file: str) -> None:
     info = json.loads(conn.read_text())
     if info.get("transport") != "ipc":
         raise SystemExit("colorlab sandbox: the kernel must use ipc transport (no network inside)")
-    for pid in _pids_of(uid):  # an earlier student's kernel still going down
-        try:
-            os.kill(pid, 9)
-        except OSError:
-            pass
-    # ... and gone: until they are reaped they count against this user's RLIMIT_NPROC, and the
-    # new kernel could not start its threads (bounded: a process stuck in the kernel is left).
-    end = time.monotonic() + 5
-    while _pids_of(uid) and time.monotonic() < end:
-        time.sleep(0.05)
+    empty_user(uid)  # an earlier student's kernel still going down, or one that would not exit
     for p in runtime.iterdir():  # anything an earlier student's kernel left behind
         try:
             if p.lstat().st_uid == uid:
