@@ -271,7 +271,9 @@ class Render:
 
 
 # --- intersections: rays (o, d) with o of shape (3,) or (N, 3) and d (N, 3) unit vectors;
-# each returns (t, normal) with t = inf where the ray misses -----------------------------------
+# each returns (t, normals) with t = inf where the ray misses, and normals(sel) the unit normals
+# at the hits of the rays `sel` selects (an index array): shading needs them only where the
+# object is seen, and shadows never. -------------------------------------------------------------
 
 def _dot(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return np.einsum("ij,ij->i", np.broadcast_to(a, b.shape), b)
@@ -286,8 +288,11 @@ def _hit_sphere(o, d, obj: Obj):
     t0, t1 = -b - s, -b + s
     tt = np.where(t0 > 1e-4, t0, t1)
     t = np.where((disc >= 0) & (tt > 1e-4), tt, np.inf).astype(np.float32)
-    n = (oc + d * np.where(np.isfinite(t), t, 0)[:, None]) / r
-    return t, n
+
+    def normals(sel):
+        ts = t[sel]
+        return (oc[sel] + d[sel] * np.where(np.isfinite(ts), ts, 0)[:, None]) / r
+    return t, normals
 
 
 def _hit_box(o, d, obj: Obj):
@@ -306,12 +311,15 @@ def _hit_box(o, d, obj: Obj):
     ok = (tmax >= tmin) & (tmax > 1e-4)
     tt = np.where(tmin > 1e-4, tmin, tmax)
     t = np.where(ok, tt, np.inf).astype(np.float32)
-    p = lo + ld * np.where(ok, tt, 0)[:, None]
-    rows = np.arange(p.shape[0])
-    axis = np.argmax(np.abs(p), axis=1)
-    nl = np.zeros_like(p)
-    nl[rows, axis] = np.sign(p[rows, axis])
-    return t, nl @ rot
+
+    def normals(sel):
+        p = lo[sel] + ld[sel] * np.where(ok[sel], tt[sel], 0)[:, None]
+        rows = np.arange(p.shape[0])
+        axis = np.argmax(np.abs(p), axis=1)
+        nl = np.zeros_like(p)
+        nl[rows, axis] = np.sign(p[rows, axis])
+        return nl @ rot
+    return t, normals
 
 
 def _hit_cylinder(o, d, obj: Obj):
@@ -327,15 +335,19 @@ def _hit_cylinder(o, d, obj: Obj):
         zs = oz + ts * dz
         side = (disc >= 0) & (a > 1e-9) & (ts > 1e-4) & (zs >= z0) & (zs <= z1)
         t = np.where(side, ts, np.inf).astype(np.float32)
-        normal = np.zeros_like(d)
-        normal[:, 0] = np.where(side, (px + ts * dx) / r, 0)
-        normal[:, 1] = np.where(side, (py + ts * dy) / r, 0)
         tc = (z1 - oz) / dz
         xc, yc = px + tc * dx, py + tc * dy
         cap = (tc > 1e-4) & (xc * xc + yc * yc <= r * r) & (tc < t)
     t[cap] = tc[cap]
-    normal[cap] = (0, 0, 1)
-    return t, normal
+
+    def normals(sel):
+        on_side, on_cap = side[sel], cap[sel]
+        normal = np.zeros((len(on_side), 3), d.dtype)
+        normal[:, 0] = np.where(on_side, (px[sel] + ts[sel] * dx[sel]) / r, 0)
+        normal[:, 1] = np.where(on_side, (py[sel] + ts[sel] * dy[sel]) / r, 0)
+        normal[on_cap] = (0, 0, 1)
+        return normal
+    return t, normals
 
 
 def _hit_cone(o, d, obj: Obj):
@@ -355,10 +367,15 @@ def _hit_cone(o, d, obj: Obj):
             z = pz + tc * dz
             ok = (disc >= 0) & (np.abs(a) > 1e-9) & (tc > 1e-4) & (z <= 0) & (z >= -h) & (tc < t)
             t[ok] = tc[ok]
-    tt = np.where(np.isfinite(t), t, 0)
-    n = np.stack([px + tt * dx, py + tt * dy, -k2 * (pz + tt * dz)], axis=1)
-    n /= np.linalg.norm(n, axis=1, keepdims=True) + 1e-12
-    return t, n
+
+    def normals(sel):
+        ts = t[sel]
+        tt = np.where(np.isfinite(ts), ts, 0)
+        n = np.stack([px[sel] + tt * dx[sel], py[sel] + tt * dy[sel], -k2 * (pz[sel] + tt * dz[sel])],
+                     axis=1)
+        n /= np.linalg.norm(n, axis=1, keepdims=True) + 1e-12
+        return n
+    return t, normals
 
 
 _HIT = {"ball": _hit_sphere, "cube": _hit_box, "cylinder": _hit_cylinder, "cone": _hit_cone}
@@ -719,7 +736,8 @@ def _render(scene: Scene, cam: Camera, truth: bool) -> Render:
         dc = cc["d_img"][win[1]:win[3], win[0]:win[2]].reshape(-1, 3)
         if dist > rad:
             inside = dc @ (oc / dist) >= math.cos(math.asin(rad / dist))
-            cand, dc = cand[inside], dc[inside]
+            keep = np.flatnonzero(inside)     # an index takes rows faster than a mask does
+            cand, dc = cand[keep], dc[keep]
         if cand.size == 0:
             continue
         t = cc["t_floor"][cand].copy()
@@ -733,12 +751,12 @@ def _render(scene: Scene, cam: Camera, truth: bool) -> Render:
             t[hit] = tp[hit]
         if obj_hits:
             t = np.where(code[cand] > 0, np.minimum(t, t_obj[cand]), t)
-        ti, ni = _intersect(obj, origin, dc)
-        closer = ti < t
+        ti, normals = _intersect(obj, origin, dc)
+        closer = np.flatnonzero(ti < t)
         idx = cand[closer]
         t_obj[idx] = ti[closer]
         code[idx] = 5 + i
-        obj_hits.append((i, idx, ni[closer]))
+        obj_hits.append((i, idx, normals(closer)))
     for i, idx, ni in obj_hits:
         obj = objs[i]
         nl = np.clip(ni @ ldir, 0, None)
