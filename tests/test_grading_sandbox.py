@@ -173,6 +173,16 @@ def test_sandbox_on_refuses_and_names_what_is_missing(course, monkeypatch):
         grading.autograde(course, A, sandbox=True, progress=lambda m: None)
 
 
+@needs_sandbox
+def test_a_kit_under_tmp_is_refused_with_what_to_do(monkeypatch):
+    """Inside the sandbox /tmp is the kernel's scratch folder, so a clone under /tmp cannot be
+    bound there: bwrap's own words ("Can't make symlink at /tmp") said nothing of what to do."""
+    monkeypatch.setattr(sandbox, "ro_paths", lambda: ["/usr", "/tmp/fresh/.venv"])
+    caps = sandbox._check(1)
+    assert not caps.ok and "outside /tmp" in caps.missing[0] and "/tmp/fresh/.venv" in caps.missing[0]
+    assert "clone the kit elsewhere" in caps.missing[0]
+
+
 # --- one rule, idle or busy ---------------------------------------------------------------------
 
 RULE_CLASS = {

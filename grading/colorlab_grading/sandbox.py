@@ -415,6 +415,11 @@ def _check(slots: int) -> Capabilities:
             ],
             measured,
         )
+    under_tmp = [p for p in ro_paths() if Path(p) == Path("/tmp") or Path("/tmp") in Path(p).parents]
+    if under_tmp:  # bwrap would fail with "Can't make symlink at /tmp: File exists"
+        return Capabilities([f"the kit and its Python outside /tmp ({under_tmp[0]} is under it, and inside "
+                             "the sandbox /tmp is the kernel's scratch folder): clone the kit elsewhere"],
+                            measured)
     try:
         uid = ensure_users(slots)[0]
     except RuntimeError as exc:
