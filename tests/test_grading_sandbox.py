@@ -340,14 +340,6 @@ def test_a_kernel_that_will_not_exit_holds_nothing_up_and_is_gone_after(tmp_path
     res = {r.student: r for r in grading.autograde(course, A, jobs=1, sandbox=True, cell_timeout=10,
                                                      progress=lambda m: None)}
     assert res["lingerer"].score == 5 and res["alice"].score == 5
-    left = [p for slot in range(1, sandbox.MAX_JOBS + 1)
-            for p in sandbox._pids_of(_uid_or_none(sandbox.user_name(slot)))]
-    assert left == []
-
-
-def _uid_or_none(name):
     import pwd
-    try:
-        return pwd.getpwnam(name).pw_uid
-    except KeyError:
-        return -1
+    graders = [u.pw_uid for u in pwd.getpwall() if u.pw_name.startswith(sandbox.USER_PREFIX)]
+    assert graders and [p for uid in graders for p in sandbox._pids_of(uid)] == []

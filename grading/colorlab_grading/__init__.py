@@ -268,20 +268,21 @@ def autograde(course: Course, assignment: str, jobs: int = 2, sandbox: bool | No
             cmd = [sys.executable, "-m", "nbgrader", *args]
             proc = subprocess.Popen(cmd, cwd=course.root, env=env, stdout=subprocess.PIPE,
                                     stderr=subprocess.STDOUT, text=True)
-            state: dict = {"current": None}
+            current = None
             seen: dict[str, list[str]] = {}
 
             def read() -> None:
                 """Follow nbgrader's log: who is being graded now, and who it gave up on."""
+                nonlocal current
                 assert proc.stdout is not None
                 for line in proc.stdout:
                     m = re.search(r"submitted/([^/]+)/", line) if "Sanitizing" in line else None
-                    if m and m.group(1) != state["current"]:
-                        if state["current"] is not None:
-                            _tick(state["current"])
-                        state["current"] = m.group(1)
-                    if state["current"] is not None:
-                        seen.setdefault(state["current"], []).append(line)
+                    if m and m.group(1) != current:
+                        if current is not None:
+                            _tick(current)
+                        current = m.group(1)
+                    if current is not None:
+                        seen.setdefault(current, []).append(line)
                     if "error processing assignment" in line:
                         sid = re.search(r"for student '([^']+)'", line)
                         if sid:
@@ -301,7 +302,6 @@ def autograde(course: Course, assignment: str, jobs: int = 2, sandbox: bool | No
             if use_sandbox:
                 sb.empty_user(uid)  # a kernel that would not exit still holds the log open
             reader.join(timeout=30)
-            current = state["current"]
             if killed or reader.is_alive():
                 for sid in group:
                     if sid not in done and sid != current:
