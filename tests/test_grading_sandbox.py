@@ -174,13 +174,17 @@ def test_sandbox_on_refuses_and_names_what_is_missing(course, monkeypatch):
 
 
 @needs_sandbox
-def test_a_kit_under_tmp_is_refused_with_what_to_do(monkeypatch):
-    """Inside the sandbox /tmp is the kernel's scratch folder, so a clone under /tmp cannot be
-    bound there: bwrap's own words ("Can't make symlink at /tmp") said nothing of what to do."""
-    monkeypatch.setattr(sandbox, "ro_paths", lambda: ["/usr", "/tmp/fresh/.venv"])
+def test_a_kit_cloned_under_tmp_is_sandboxed_too(monkeypatch, tmp_path):
+    """Inside the sandbox /tmp is the kernel's scratch folder; a kit under /tmp (tmp_path is) made
+    bwrap fail ("Can't make symlink at /tmp: File exists") and every sandbox test skip."""
+    assert Path("/tmp") in tmp_path.parents
+    kit = tmp_path / "fresh" / ".venv"
+    kit.mkdir(parents=True)
+    real = sandbox.ro_paths
+    monkeypatch.setattr(sandbox, "ro_paths", lambda: [*real(), str(kit)])
     caps = sandbox._check(1)
-    assert not caps.ok and "outside /tmp" in caps.missing[0] and "/tmp/fresh/.venv" in caps.missing[0]
-    assert "clone the kit elsewhere" in caps.missing[0]
+    assert caps.ok, caps.missing
+    assert caps.measured["scratch_writable"] == "yes" and caps.measured["root_writable"] == "no"
 
 
 # --- one rule, idle or busy ---------------------------------------------------------------------

@@ -175,8 +175,15 @@ def bwrap_args(scratch: Path, runtime: Path) -> list[str]:
         "/dev",
     ]
     paths = ro_paths()
+    # Inside, /tmp is the scratch folder. Usually a link to /home/student; for a kit cloned under
+    # /tmp the scratch folder is bound at /tmp first and the kit's paths over it (their mount
+    # points are made in the scratch folder, which the launcher empties at each start).
+    kit_in_tmp = any(Path("/tmp") in Path(p).parents for p in paths)
+    if kit_in_tmp:
+        args += ["--bind", str(scratch), "/tmp"]
     parents = sorted(
-        {str(q) for p in [*paths, str(runtime), "/home/student"] for q in Path(p).parents if str(q) != "/"},
+        {str(q) for p in [*paths, str(runtime), "/home/student"] for q in Path(p).parents
+         if str(q) != "/" and not (kit_in_tmp and str(q) == "/tmp")},
         key=len,
     )
     for d in parents:  # bwrap would create missing parents as 0700
@@ -192,9 +199,7 @@ def bwrap_args(scratch: Path, runtime: Path) -> list[str]:
         "--bind",
         str(scratch),
         "/home/student",
-        "--symlink",
-        "/home/student",
-        "/tmp",
+        *([] if kit_in_tmp else ["--symlink", "/home/student", "/tmp"]),
         "--remount-ro",
         "/dev",
         "--remount-ro",
@@ -415,11 +420,6 @@ def _check(slots: int) -> Capabilities:
             ],
             measured,
         )
-    under_tmp = [p for p in ro_paths() if Path(p) == Path("/tmp") or Path("/tmp") in Path(p).parents]
-    if under_tmp:  # bwrap would fail with "Can't make symlink at /tmp: File exists"
-        return Capabilities([f"the kit and its Python outside /tmp ({under_tmp[0]} is under it, and inside "
-                             "the sandbox /tmp is the kernel's scratch folder): clone the kit elsewhere"],
-                            measured)
     try:
         uid = ensure_users(slots)[0]
     except RuntimeError as exc:
