@@ -270,118 +270,125 @@ class Render:
         return next((o for o in self.objects if o.role == "target"), None)
 
 
-# --- intersections: rays (o, d) with o of shape (3,) or (N, 3) and d (N, 3) unit vectors;
-# each returns (t, normals) with t = inf where the ray misses, and normals(sel) the unit normals
-# at the hits of the rays `sel` selects (an index array): shading needs them only where the
-# object is seen, and shadows never. -------------------------------------------------------------
+# --- intersections, as structures of arrays: a ray starts at o = (ox, oy, oz) and runs along the
+# unit vector d = (dx, dy, dz); each component is a float32 scalar or an array, all arrays of one
+# shape (a window of the image). Camera rays share one origin and shadow rays one direction, so
+# half the terms are scalars and cost nothing per pixel. Whole windows are computed, never
+# gathered pixels: numpy's fancy indexing costs more than the arithmetic it would save.
+# Each returns (t, normals): t the distance to the first hit in front, inf on a miss, and
+# normals() the unit normals (nx, ny, nz) at the hits (anything where t is inf), called only
+# where an object is seen (shading), never for shadows. ----------------------------------------
 
-def _dot(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    return np.einsum("ij,ij->i", np.broadcast_to(a, b.shape), b)
+_F = np.float32
+_EPS = _F(1e-4)
 
 
 def _hit_sphere(o, d, obj: Obj):
     c, r = obj.center, obj.size
-    oc = np.broadcast_to(o - c, d.shape)
-    b = _dot(oc, d)
-    disc = b * b - (_dot(oc, oc) - r * r)
-    s = np.sqrt(np.maximum(disc, 0))
+    ocx, ocy, ocz = o[0] - c[0], o[1] - c[1], o[2] - c[2]
+    b = ocx * d[0] + ocy * d[1] + ocz * d[2]
+    disc = b * b - ((ocx * ocx + ocy * ocy + ocz * ocz) - _F(r * r))
+    s = np.sqrt(np.maximum(disc, _F(0)))
     t0, t1 = -b - s, -b + s
-    tt = np.where(t0 > 1e-4, t0, t1)
-    t = np.where((disc >= 0) & (tt > 1e-4), tt, np.inf).astype(np.float32)
+    tt = np.where(t0 > _EPS, t0, t1)
+    t = np.where((disc >= 0) & (tt > _EPS), tt, _F(np.inf)).astype(np.float32, copy=False)
 
-    def normals(sel):
-        ts = t[sel]
-        return (oc[sel] + d[sel] * np.where(np.isfinite(ts), ts, 0)[:, None]) / r
+    def normals():
+        ts = np.where(np.isfinite(t), t, _F(0))
+        return tuple((oc + dk * ts) / _F(r) for oc, dk in ((ocx, d[0]), (ocy, d[1]), (ocz, d[2])))
     return t, normals
 
 
 def _hit_box(o, d, obj: Obj):
     a = math.radians(obj.yaw_deg)
-    ca, sa = math.cos(a), math.sin(a)
-    rot = np.array([[ca, sa, 0], [-sa, ca, 0], [0, 0, 1]], np.float32)   # world -> box
-    lo = np.broadcast_to((o - obj.center) @ rot.T, d.shape)
-    ld = d @ rot.T
-    half = obj.size
-    with np.errstate(divide="ignore", invalid="ignore"):
-        inv = 1.0 / ld
-        t1 = (-half - lo) * inv
-        t2 = (half - lo) * inv
-    tmin = np.nanmax(np.minimum(t1, t2), axis=1)
-    tmax = np.nanmin(np.maximum(t1, t2), axis=1)
-    ok = (tmax >= tmin) & (tmax > 1e-4)
-    tt = np.where(tmin > 1e-4, tmin, tmax)
-    t = np.where(ok, tt, np.inf).astype(np.float32)
+    ca, sa = _F(math.cos(a)), _F(math.sin(a))
+    c = obj.center
+    px, py = o[0] - c[0], o[1] - c[1]
+    lo = (px * ca + py * sa, py * ca - px * sa, o[2] - c[2])      # in the box's frame
+    ld = (d[0] * ca + d[1] * sa, d[1] * ca - d[0] * sa, d[2])
+    half = _F(obj.size)
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        near = far = None
+        for lk, dk in zip(lo, ld, strict=True):
+            inv = _F(1) / dk
+            t1, t2 = (-half - lk) * inv, (half - lk) * inv
+            lo_t, hi_t = np.minimum(t1, t2), np.maximum(t1, t2)
+            near = lo_t if near is None else np.fmax(near, lo_t)      # fmax, fmin: NaN-blind
+            far = hi_t if far is None else np.fmin(far, hi_t)
+    ok = (far >= near) & (far > _EPS)
+    tt = np.where(near > _EPS, near, far)
+    t = np.where(ok, tt, _F(np.inf)).astype(np.float32, copy=False)
 
-    def normals(sel):
-        p = lo[sel] + ld[sel] * np.where(ok[sel], tt[sel], 0)[:, None]
-        rows = np.arange(p.shape[0])
-        axis = np.argmax(np.abs(p), axis=1)
-        nl = np.zeros_like(p)
-        nl[rows, axis] = np.sign(p[rows, axis])
-        return nl @ rot
+    def normals():
+        ts = np.where(ok, tt, _F(0))
+        p = [lk + dk * ts for lk, dk in zip(lo, ld, strict=True)]
+        ax, ay, az = (np.abs(v) for v in p)
+        on_x = (ax >= ay) & (ax >= az)              # the face the hit lies on: the largest
+        on_y = ~on_x & (ay >= az)                   # coordinate, the first of equals
+        nx = np.where(on_x, np.sign(p[0]), _F(0))
+        ny = np.where(on_y, np.sign(p[1]), _F(0))
+        nz = np.where(~on_x & ~on_y, np.sign(p[2]), _F(0))
+        return nx * ca - ny * sa, nx * sa + ny * ca, nz           # back to the camera's frame
     return t, normals
 
 
 def _hit_cylinder(o, d, obj: Obj):
-    r, z0, z1 = obj.size, obj.z, obj.z + obj.h
-    ob = np.broadcast_to(o, d.shape)
-    px, py, oz = ob[:, 0] - obj.x, ob[:, 1] - obj.y, ob[:, 2]
-    dx, dy, dz = d[:, 0], d[:, 1], d[:, 2]
+    r, rr, z0, z1 = _F(obj.size), _F(obj.size * obj.size), _F(obj.z), _F(obj.z + obj.h)
+    px, py, oz = o[0] - _F(obj.x), o[1] - _F(obj.y), o[2]
+    dx, dy, dz = d
     a = dx * dx + dy * dy
     b = px * dx + py * dy
-    disc = b * b - a * (px * px + py * py - r * r)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        ts = (-b - np.sqrt(np.maximum(disc, 0))) / a
+    disc = b * b - a * (px * px + py * py - rr)
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        ts = (-b - np.sqrt(np.maximum(disc, _F(0)))) / a
         zs = oz + ts * dz
-        side = (disc >= 0) & (a > 1e-9) & (ts > 1e-4) & (zs >= z0) & (zs <= z1)
-        t = np.where(side, ts, np.inf).astype(np.float32)
+        side = (disc >= 0) & (a > _F(1e-9)) & (ts > _EPS) & (zs >= z0) & (zs <= z1)
+        t = np.where(side, ts, _F(np.inf)).astype(np.float32, copy=False)
         tc = (z1 - oz) / dz
         xc, yc = px + tc * dx, py + tc * dy
-        cap = (tc > 1e-4) & (xc * xc + yc * yc <= r * r) & (tc < t)
-    t[cap] = tc[cap]
+        cap = (tc > _EPS) & (xc * xc + yc * yc <= rr) & (tc < t)
+        t = np.where(cap, tc, t).astype(np.float32, copy=False)
 
-    def normals(sel):
-        on_side, on_cap = side[sel], cap[sel]
-        normal = np.zeros((len(on_side), 3), d.dtype)
-        normal[:, 0] = np.where(on_side, (px[sel] + ts[sel] * dx[sel]) / r, 0)
-        normal[:, 1] = np.where(on_side, (py[sel] + ts[sel] * dy[sel]) / r, 0)
-        normal[on_cap] = (0, 0, 1)
-        return normal
+    def normals():
+        on_side = side & ~cap
+        with np.errstate(invalid="ignore", over="ignore"):
+            nx = np.where(on_side, (px + ts * dx) / r, _F(0))
+            ny = np.where(on_side, (py + ts * dy) / r, _F(0))
+        return nx, ny, cap.astype(np.float32)
     return t, normals
 
 
 def _hit_cone(o, d, obj: Obj):
     h, r = obj.h, obj.size
-    k2 = (r / h) ** 2
-    ob = np.broadcast_to(o, d.shape)
-    px, py, pz = ob[:, 0] - obj.x, ob[:, 1] - obj.y, ob[:, 2] - (obj.z + h)   # apex at 0
-    dx, dy, dz = d[:, 0], d[:, 1], d[:, 2]
+    k2 = _F((r / h) ** 2)
+    hf = _F(h)
+    px, py, pz = o[0] - _F(obj.x), o[1] - _F(obj.y), o[2] - _F(obj.z + h)   # apex at 0
+    dx, dy, dz = d
     a = dx * dx + dy * dy - k2 * dz * dz
     b = px * dx + py * dy - k2 * pz * dz
     c = px * px + py * py - k2 * pz * pz
     disc = b * b - a * c
-    s = np.sqrt(np.maximum(disc, 0))
-    t = np.full(d.shape[0], np.inf, np.float32)
-    with np.errstate(divide="ignore", invalid="ignore"):
+    s = np.sqrt(np.maximum(disc, _F(0)))
+    t = np.full(np.broadcast(disc, dx, px).shape, np.inf, np.float32)
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
         for tc in ((-b - s) / a, (-b + s) / a):
             z = pz + tc * dz
-            ok = (disc >= 0) & (np.abs(a) > 1e-9) & (tc > 1e-4) & (z <= 0) & (z >= -h) & (tc < t)
-            t[ok] = tc[ok]
+            ok = (disc >= 0) & (np.abs(a) > _F(1e-9)) & (tc > _EPS) & (z <= 0) & (z >= -hf) & (tc < t)
+            t = np.where(ok, tc, t).astype(np.float32, copy=False)
 
-    def normals(sel):
-        ts = t[sel]
-        tt = np.where(np.isfinite(ts), ts, 0)
-        n = np.stack([px[sel] + tt * dx[sel], py[sel] + tt * dy[sel], -k2 * (pz[sel] + tt * dz[sel])],
-                     axis=1)
-        n /= np.linalg.norm(n, axis=1, keepdims=True) + 1e-12
-        return n
+    def normals():
+        tt = np.where(np.isfinite(t), t, _F(0))
+        n = (px + tt * dx, py + tt * dy, -k2 * (pz + tt * dz))
+        norm = np.sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]) + _F(1e-12)
+        return tuple(v / norm for v in n)
     return t, normals
 
 
 _HIT = {"ball": _hit_sphere, "cube": _hit_box, "cylinder": _hit_cylinder, "cone": _hit_cone}
 
 
-def _intersect(obj: Obj, o: np.ndarray, d: np.ndarray):
+def _intersect(obj: Obj, o, d):
+    """(t, normals) of rays o + t d against obj; o and d are (x, y, z) of scalars or arrays."""
     return _HIT[obj.shape](o, d, obj)
 
 
@@ -442,10 +449,13 @@ def _camera_cache(cam: Camera) -> dict[str, np.ndarray]:
     pixel_to_ray = np.array([[0.0, -math.sin(t) / f, math.cos(t) - math.sin(t) * oy],
                              [-1 / f, 0.0, -ox],
                              [0.0, -math.cos(t) / f, -math.sin(t) - math.cos(t) * oy]])
+    hw = (cam.height, cam.width)
     out = {
         "d": d,
-        "d_img": d.reshape(cam.height, cam.width, 3),
-        "t_floor": t_floor,
+        "dx": np.ascontiguousarray(d[:, 0]).reshape(hw),     # one plane per component: a window
+        "dy": np.ascontiguousarray(d[:, 1]).reshape(hw),     # of each is a cheap view
+        "dz": np.ascontiguousarray(d[:, 2]).reshape(hw),
+        "t_floor": t_floor.reshape(hw),
         "fx": fx.reshape(cam.height, cam.width),
         "fy": fy.reshape(cam.height, cam.width),
         "floor_xy": np.stack([fx, fy], axis=1).reshape(cam.height, cam.width, 2),
@@ -499,6 +509,21 @@ def _lit_floor(kind: str, light: Lighting, ndotl: float) -> tuple[np.ndarray, np
     return out[0], out[1]
 
 
+def _power(x: np.ndarray, e: float) -> np.ndarray:
+    """x ** e; by repeated squaring for a whole exponent (a few multiplications instead of a
+    pow per pixel, equal to it within a few float32 roundings)."""
+    if not (float(e).is_integer() and 1 <= e <= 256):
+        return x ** np.float32(e)
+    n, out, base = int(e), None, x
+    while n:
+        if n & 1:
+            out = base if out is None else out * base
+        n >>= 1
+        if n:
+            base = base * base
+    return out
+
+
 def _albedo(color: str | tuple[int, int, int]) -> np.ndarray:
     """paint(color) without the copy, for reading only."""
     try:
@@ -518,57 +543,61 @@ def _to_camera(obj: Obj, scene: Scene, cam: Camera) -> Obj:
 # --- drawing planes: the floor and the walls are planes, so the pixels where one of them is seen
 # first are a convex polygon, cut out of the image by straight lines (half-planes) ------------
 
-def _clip(poly: list[tuple[float, float]], line: tuple[float, float, float]) -> list[tuple[float, float]]:
-    """The part of a convex polygon where line . (x, y, 1) <= 0 (Sutherland-Hodgman, one edge)."""
+def _clip(poly: list[tuple[float, float]], line: tuple[float, float, float],
+          vals: list[float]) -> list[tuple[float, float]]:
+    """The part of a convex polygon where line . (x, y, 1) <= 0 (Sutherland-Hodgman, one edge);
+    vals are the line's values at the polygon's corners."""
     out = []
-    a, b, c = line
     n = len(poly)
     for i, p in enumerate(poly):
-        q = poly[(i + 1) % n]
-        fp, fq = a * p[0] + b * p[1] + c, a * q[0] + b * q[1] + c
+        j = (i + 1) % n
+        fp, fq = vals[i], vals[j]
         if fp <= 0:
             out.append(p)
         if (fp < 0 < fq) or (fq < 0 < fp):
+            q = poly[j]
             s = fp / (fp - fq)
             out.append((p[0] + s * (q[0] - p[0]), p[1] + s * (q[1] - p[1])))
     return out
 
 
-def _fill(img: np.ndarray, lines, color, grow: int = 0) -> bool:
-    """Fill the pixels of `img` where every line . (i, j, 1) <= 0; False if there are none.
+def _cut(poly: list[tuple[float, float]] | None, line, shrink: bool) -> list[tuple[float, float]] | None:
+    """The part of `poly` whose pixels satisfy line . (i, j, 1) <= 0, None when nothing is left.
 
-    fillConvexPoly also fills pixels within half a pixel outside the edges: each edge is moved
-    in by that much, so that a pixel is filled when its centre is inside, as a ray would be;
-    except the first `grow` lines, edges shared with a neighbour drawn in the same colour class
-    (wall beside wall), where a seam of unfilled pixels would be worse than a pixel of overlap.
+    With `shrink` the edge is moved in by half a pixel: fillConvexPoly also fills pixels within
+    half a pixel outside an edge, and a pixel should be filled when its centre is inside, as a
+    ray would be. Edges shared with a neighbour drawn in the same colour class (wall beside
+    wall) are not moved: a seam of unfilled pixels would be worse than a pixel of overlap.
     Plain Python: a handful of lines and corners, where numpy's per-call cost would dominate.
     """
-    h, w = img.shape[:2]
-    poly = [(-0.5, -0.5), (w - 0.5, -0.5), (w - 0.5, h - 0.5), (-0.5, h - 0.5)]
-    for n, (a, b, c) in enumerate(lines):
-        a, b, c = float(a), float(b), float(c)
-        if n >= grow:
-            c += 0.5 * (abs(a) + abs(b))
-        vals = [a * x + b * y + c for x, y in poly]
-        if min(vals) > 0:
-            return False
-        if max(vals) > 0:
-            poly = _clip(poly, (a, b, c))
-            if len(poly) < 3:
-                return False
+    if poly is None:
+        return None
+    a, b, c = float(line[0]), float(line[1]), float(line[2])
+    if shrink:
+        c += 0.5 * (abs(a) + abs(b))
+    vals = [a * x + b * y + c for x, y in poly]
+    if min(vals) > 0:
+        return None
+    if max(vals) > 0:
+        poly = _clip(poly, (a, b, c), vals)
+        if len(poly) < 3:
+            return None
+    return poly
+
+
+def _region(lines, w: int, h: int, keep: int = 0) -> list[tuple[float, float]] | None:
+    """The polygon of the w x h image where every line . (i, j, 1) <= 0, its edges moved in
+    (see _cut) except the first `keep` ones; None if it is empty."""
+    poly: list[tuple[float, float]] | None = [(-0.5, -0.5), (w - 0.5, -0.5), (w - 0.5, h - 0.5),
+                                              (-0.5, h - 0.5)]
+    for n, line in enumerate(lines):
+        poly = _cut(poly, line, n >= keep)
+    return poly
+
+
+def _draw(img: np.ndarray, poly: list[tuple[float, float]], color) -> None:
     pts = np.array([(round(x * 256), round(y * 256)) for x, y in poly], np.int32)
     cv2.fillConvexPoly(img, pts, color, cv2.LINE_8, 8)
-    return True
-
-
-def _top_row(lines: list[np.ndarray], w: int, h: int) -> int:
-    """The first pixel row any part of the region (every line . (i, j, 1) < 0) can reach."""
-    poly = [(-0.5, -0.5), (w - 0.5, -0.5), (w - 0.5, h - 0.5), (-0.5, h - 0.5)]
-    for a, b, c in lines:
-        poly = _clip(poly, (float(a), float(b), float(c)))
-        if len(poly) < 3:
-            return h
-    return max(0, int(math.floor(min(p[1] for p in poly))) - 1)
 
 
 def _window(cam: Camera, points) -> tuple[int, int, int, int]:
@@ -593,11 +622,6 @@ def _box(c, r: float) -> list[tuple[float, float, float]]:
     return [(cx + sx * r, cy + sy * r, cz + sz * r) for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)]
 
 
-def _indices(win: tuple[int, int, int, int], width: int) -> np.ndarray:
-    x0, y0, x1, y1 = win
-    return (np.arange(y0, y1)[:, None] * width + np.arange(x0, x1)[None, :]).ravel()
-
-
 def render(scene: Scene, camera: Camera | None = None) -> Render:
     """Render the scene as the camera sees it, with exact per-object ground truth.
 
@@ -619,14 +643,12 @@ def _render(scene: Scene, cam: Camera, truth: bool) -> Render:
     their floor hits are computed once per camera and reused by every frame of a simulation.
     Floor and walls are planes: the floor is one texture lookup (cv2.remap) and each wall a
     filled polygon. Rays are traced only where an object or a shadow can be: inside the window
-    its bounding box projects to. Objects are traced exactly against every surface, so their
-    masks are exact, and measured with moments from those masks.
+    its bounding box projects to, a rectangle of each ray component's plane. Objects are traced
+    exactly against every surface, so their masks are exact, and measured with moments.
     """
     h, w = cam.height, cam.width
     cc = _camera_cache(cam)
-    d = cc["d"]
     mount = cam.mount_height_m
-    origin = np.zeros(3, np.float32)
     light = scene.lighting
     yaw = math.radians(scene.cam_yaw_deg)
     cos_y, sin_y = math.cos(yaw), math.sin(yaw)
@@ -644,9 +666,7 @@ def _render(scene: Scene, cam: Camera, truth: bool) -> Render:
         ca, cb = (((px - scene.cam_x) * cos_y + (py - scene.cam_y) * sin_y,
                    -(px - scene.cam_x) * sin_y + (py - scene.cam_y) * cos_y) for px, py in (a, b))
         walls.append((ncx, ncy, offset, ca, cb))
-    m_ray = cc["pixel_to_ray"]
-    floor_n = np.array([(0.0, 0.0, 1.0)], np.float32)
-    floor_nl = float(np.clip(floor_n @ ldir, 0, None)[0])
+    floor_nl = max(float(ldir[2]), 0.0)          # the floor's normal is (0, 0, 1)
 
     # the floor, looked up in world coordinates: the texel is trunc(world * TEX / TILE_M) mod TEX,
     # nearest, the tile repeating. Only from the first row where floor can be seen: above it the
@@ -659,9 +679,10 @@ def _render(scene: Scene, cam: Camera, truth: bool) -> Render:
     # floor is nearer than the wall, and the top of the skirting board
     lines = (np.array([row for ncx, ncy, offset, ca, cb in walls for row in (
         (ca[1], -ca[0], 0.0), (-cb[1], cb[0], 0.0), (-mount * ncx, -mount * ncy, -offset),
-        ((0.08 - mount) * ncx, (0.08 - mount) * ncy, -offset))]) @ m_ray).reshape(4, 4, 3)
-    floor_lines = lines[:, 2]
-    top = _top_row(floor_lines, w, h)
+        ((0.08 - mount) * ncx, (0.08 - mount) * ncy, -offset))]) @ cc["pixel_to_ray"]).tolist()
+    floor_lines = lines[2::4]
+    reach_poly = _region(floor_lines, w, h, keep=4)
+    top = h if reach_poly is None else max(0, int(math.floor(min(p[1] for p in reach_poly))) - 1)
     color = np.empty((h, w, 3), np.float32)
     color[:top] = 0
     # remap rounds to nearest: m - 0.5 rounds to floor(m), which is trunc(m) for m >= 0; below
@@ -670,28 +691,37 @@ def _render(scene: Scene, cam: Camera, truth: bool) -> Render:
     if top < h:
         maps = cv2.transform(cc["floor_xy"][top:], to_tex)
         maps += cv2.threshold(maps, -0.5, 1, cv2.THRESH_BINARY_INV)[1]
-        color[top:] = cv2.remap(lit_tex, maps, None, cv2.INTER_NEAREST, borderMode=cv2.BORDER_WRAP)
+        out = cv2.remap(lit_tex, maps, None, cv2.INTER_NEAREST, dst=color[top:],
+                        borderMode=cv2.BORDER_WRAP)
+        if out is not None and out.ctypes.data != color[top:].ctypes.data:
+            color[top:] = out             # an OpenCV that would not write in place
 
-    # walls: in wall k's sector of view, where its plane is nearer than the floor's
+    # walls: in wall k's sector of view, where its plane is nearer than the floor's; the
+    # skirting board is the part of that below its top line
     wall = np.array(scene.wall_bgr, np.float32) / 255
     nl = np.clip(np.array([(ncx, ncy, 0.0) for ncx, ncy, *_ in walls], np.float32) @ ldir, 0, None)
-    ks = light.ambient + light.sun * (0.35 + 0.5 * nl)
-    for (sec_a, sec_b, below, skirt), k in zip(lines.tolist(), ks, strict=True):
-        below = [-v for v in below]
-        if not _fill(color, [sec_a, sec_b, below], tuple(float(v) for v in (wall * k) * gain), grow=2):
+    for n, k in enumerate(light.ambient + light.sun * (0.35 + 0.5 * nl)):
+        sec_a, sec_b, below, skirt = lines[4 * n: 4 * n + 4]
+        poly = _region([sec_a, sec_b, [-v for v in below]], w, h, keep=2)
+        if poly is None:
             continue
-        _fill(color, [sec_a, sec_b, below, skirt],
-              tuple(float(v) for v in ((wall * np.float32(0.45)) * k) * gain), grow=2)
+        _draw(color, poly, tuple(float(v) for v in (wall * k) * gain))
+        poly = _cut(poly, skirt, True)
+        if poly is not None:
+            _draw(color, poly, tuple(float(v) for v in ((wall * np.float32(0.45)) * k) * gain))
 
-    flat = color.reshape(-1, 3)
     objs = [_to_camera(o, scene, cam) for o in scene.objects]
 
     # shadows on the floor: floor points whose ray toward the light passes an object, tested
-    # only around the object's centre projected down the light
-    if light.shadows and objs and ldir[2] > 0:
+    # only around the object's centre projected down the light; a shadow's pixels take the
+    # shaded tile, looked up through the same maps as the lit one
+    if light.shadows and objs and ldir[2] > 0 and top < h:
+        floor_poly = _region(floor_lines, w, h)
         floor_mask = np.zeros((h, w), np.uint8)
-        _fill(floor_mask, floor_lines, 255)
-        shaded = []
+        if floor_poly is not None:
+            _draw(floor_mask, floor_poly, 255)
+        towards = (ldir[0], ldir[1], ldir[2])
+        z_floor = np.float32(-mount + 1e-3)
         for obj in objs:
             c = obj.center
             fall = (c[2] + mount) / ldir[2]
@@ -699,74 +729,86 @@ def _render(scene: Scene, cam: Camera, truth: bool) -> Render:
             reach = obj.bound_radius * 1.02 / ldir[2]
             corners = [(float(sx) + ex * reach, float(sy) + ey * reach, -mount)
                        for ex in (-1, 1) for ey in (-1, 1)]
-            x0, y0, x1, y1 = win = _window(cam, corners)
+            x0, y0, x1, y1 = _window(cam, corners)
+            y0 = max(y0, top)                 # no floor is seen above row `top`
             if x1 <= x0 or y1 <= y0:
                 continue
-            fxc, fyc = cc["fx"][y0:y1, x0:x1].ravel(), cc["fy"][y0:y1, x0:x1].ravel()
-            on = ((floor_mask[y0:y1, x0:x1].ravel() > 0) & (np.abs(fxc - sx) <= reach)
-                  & (np.abs(fyc - sy) <= reach))
-            near = np.flatnonzero(on)
-            if near.size == 0:
+            fxc, fyc = cc["fx"][y0:y1, x0:x1], cc["fy"][y0:y1, x0:x1]
+            on = (floor_mask[y0:y1, x0:x1] > 0) & (np.abs(fxc - sx) <= reach) & (np.abs(fyc - sy) <= reach)
+            bx, by, bw, bh = cv2.boundingRect(on.view(np.uint8))
+            if bw == 0:
                 continue
-            starts = np.stack([fxc[near], fyc[near],
-                               np.full(near.size, -mount + 1e-3, np.float32)], axis=1)
-            ts, _ = _intersect(obj, starts, np.broadcast_to(ldir, starts.shape))
-            shaded.append(_indices(win, w)[near[np.isfinite(ts)]])
-        if shaded:
-            idx = shaded[0] if len(shaded) == 1 else np.unique(np.concatenate(shaded))
-            uv = maps.reshape(-1, 2)[idx - top * w]
-            tu = np.rint(uv[:, 0]).astype(np.int64) % TEX
-            tv = np.rint(uv[:, 1]).astype(np.int64) % TEX
-            flat[idx] = shade_tex[tv, tu]
+            if bw * bh < on.size // 2:        # a loose window (the square reaches behind the lens)
+                x0, y0, x1, y1 = x0 + bx, y0 + by, x0 + bx + bw, y0 + by + bh
+                on = on[by:by + bh, bx:bx + bw]
+                fxc, fyc = fxc[by:by + bh, bx:bx + bw], fyc[by:by + bh, bx:bx + bw]
+            ts, _ = _intersect(obj, (fxc, fyc, z_floor), towards)
+            on &= np.isfinite(ts)
+            shade = cv2.remap(shade_tex, maps[y0 - top:y1 - top, x0:x1], None, cv2.INTER_NEAREST,
+                              borderMode=cv2.BORDER_WRAP)
+            cv2.copyTo(shade, on.view(np.uint8), color[y0:y1, x0:x1])
 
     # objects: traced exactly, each within the window its bounding cube projects to
-    code = np.zeros(h * w, np.int16)
-    t_obj = np.empty(h * w, np.float32)      # read only where code says an object is
+    code = np.zeros((h, w), np.int16)
+    t_obj = np.empty((h, w), np.float32)      # read only where code says an object is
     windows = []
-    obj_hits = []
+    traced = []
+    lens = (np.float32(0), np.float32(0), np.float32(0))
     for i, obj in enumerate(objs):
         oc = obj.center
         dist = float(np.linalg.norm(oc))
         rad = obj.bound_radius * 1.02
         win = (0, 0, w, h) if dist <= rad else _window(cam, _box(oc, rad))
+        if win == (0, 0, w, h) and dist > rad:
+            # the box reaches behind the lens: the window of the rays that can meet the
+            # bounding sphere (within its angle of the direction to its centre) instead
+            ax, ay, az = oc / dist
+            inside = cc["dx"] * ax + cc["dy"] * ay + cc["dz"] * az >= math.cos(math.asin(rad / dist))
+            bx, by, bw, bh = cv2.boundingRect(inside.view(np.uint8))
+            win = (bx, by, bx + bw, by + bh)
         windows.append(win)
-        if win[2] <= win[0] or win[3] <= win[1]:
+        x0, y0, x1, y1 = win
+        if x1 <= x0 or y1 <= y0:
             continue
-        cand = _indices(win, w)
-        dc = cc["d_img"][win[1]:win[3], win[0]:win[2]].reshape(-1, 3)
-        if dist > rad:
-            inside = dc @ (oc / dist) >= math.cos(math.asin(rad / dist))
-            keep = np.flatnonzero(inside)     # an index takes rows faster than a mask does
-            cand, dc = cand[keep], dc[keep]
-        if cand.size == 0:
-            continue
-        t = cc["t_floor"][cand].copy()
+        rays = (cc["dx"][y0:y1, x0:x1], cc["dy"][y0:y1, x0:x1], cc["dz"][y0:y1, x0:x1])
+        t = cc["t_floor"][y0:y1, x0:x1].copy()
         for ncx, ncy, offset, _, _ in walls:
             if ncx * oc[0] + ncy * oc[1] - offset > rad + 1e-3:
                 continue    # wholly on the room's side of this wall: it is behind every hit
-            denom = dc[:, 0] * ncx + dc[:, 1] * ncy
+            denom = rays[0] * ncx + rays[1] * ncy
             with np.errstate(divide="ignore", invalid="ignore"):
                 tp = offset / denom
-            hit = (denom < -1e-6) & (tp > 1e-4) & (tp < t)
-            t[hit] = tp[hit]
-        if obj_hits:
-            t = np.where(code[cand] > 0, np.minimum(t, t_obj[cand]), t)
-        ti, normals = _intersect(obj, origin, dc)
-        closer = np.flatnonzero(ti < t)
-        idx = cand[closer]
-        t_obj[idx] = ti[closer]
-        code[idx] = 5 + i
-        obj_hits.append((i, idx, normals(closer)))
-    for i, idx, ni in obj_hits:
+            np.copyto(t, tp, where=(denom < -1e-6) & (tp > 1e-4) & (tp < t))
+        if traced:
+            np.minimum(t, t_obj[y0:y1, x0:x1], out=t, where=code[y0:y1, x0:x1] > 0)
+        ti, normals = _intersect(obj, lens, rays)
+        closer = (ti < t).view(np.uint8)
+        if not closer.any():
+            continue
+        cv2.copyTo(ti, closer, t_obj[y0:y1, x0:x1])
+        code[y0:y1, x0:x1][closer.view(bool)] = 5 + i
+        traced.append((i, rays, normals))
+
+    # shading, where each object is seen once all are traced (a later one may cover an earlier)
+    for i, rays, normals in traced:
         obj = objs[i]
-        nl = np.clip(ni @ ldir, 0, None)
-        c = _albedo(obj.color)[None, :] * (light.ambient + light.sun * nl)[:, None]
-        if light.specular > 0:
-            refl = 2 * nl[:, None] * ni - ldir
-            rv = np.clip(-np.einsum("ij,ij->i", refl, d[idx]), 0, None)
-            c = c + (light.specular * light.sun * rv ** obj.shininess * (nl > 0))[:, None]
-        mine = code[idx] == 5 + i          # a later object may have covered some of it
-        flat[idx[mine]] = c[mine] * gain
+        x0, y0, x1, y1 = windows[i]
+        mine = (code[y0:y1, x0:x1] == 5 + i).view(np.uint8)
+        if not mine.any():
+            continue
+        with np.errstate(invalid="ignore", over="ignore", divide="ignore"):
+            nx, ny, nz = normals()
+            nl = np.maximum(nx * ldir[0] + ny * ldir[1] + nz * ldir[2], np.float32(0))
+            lum = light.ambient + light.sun * nl
+            spec = np.float32(0)
+            if light.specular > 0:
+                k = 2 * nl
+                rv = np.maximum(-((k * nx - ldir[0]) * rays[0] + (k * ny - ldir[1]) * rays[1]
+                                  + (k * nz - ldir[2]) * rays[2]), np.float32(0))
+                spec = light.specular * light.sun * _power(rv, obj.shininess) * (nl > 0)
+        albedo = _albedo(obj.color)
+        bgr = cv2.merge([(albedo[ch] * lum + spec) * gain[ch] for ch in range(3)])
+        cv2.copyTo(bgr, mine, color[y0:y1, x0:x1])
 
     img = color
     if scene.blur > 0:
@@ -787,7 +829,7 @@ def _render(scene: Scene, cam: Camera, truth: bool) -> Render:
         img = cv2.flip(img, -1)
     if not truth:
         return Render(img, (), cam)
-    code_img = code.reshape(h, w)
+    code_img = code
     if cam.upside_down:
         code_img = code_img[::-1, ::-1]
         windows = [(w - x1, h - y1, w - x0, h - y0) for x0, y0, x1, y1 in windows]
