@@ -387,6 +387,24 @@ def _hit_cone(o, d, obj: Obj):
 _HIT = {"ball": _hit_sphere, "cube": _hit_box, "cylinder": _hit_cylinder, "cone": _hit_cone}
 
 
+def _shadowed(obj: Obj, o, d) -> np.ndarray:
+    """Where the rays meet the object at all: those floor points lie in its shadow."""
+    return np.isfinite(_HIT[obj.shape](o, d, obj)[0])
+
+
+def _shadowed_sphere(obj: Obj, o, d) -> np.ndarray:
+    """_shadowed for a ball, in fewer steps: a ray meets it when the far root is in front
+    (the near root is never beyond the far one), exactly the rays _hit_sphere finds."""
+    c, r = obj.center, obj.size
+    ocx, ocy, ocz = o[0] - c[0], o[1] - c[1], o[2] - c[2]
+    b = ocx * d[0] + ocy * d[1] + ocz * d[2]
+    disc = b * b - ((ocx * ocx + ocy * ocy + ocz * ocz) - _F(r * r))
+    return (disc >= 0) & (np.sqrt(np.maximum(disc, _F(0))) - b > _EPS)
+
+
+_SHADOWED = {"ball": _shadowed_sphere}
+
+
 def _intersect(obj: Obj, o, d):
     """(t, normals) of rays o + t d against obj; o and d are (x, y, z) of scalars or arrays."""
     return _HIT[obj.shape](o, d, obj)
@@ -536,8 +554,11 @@ def _to_camera(obj: Obj, scene: Scene, cam: Camera) -> Obj:
     """The object expressed in the camera's level frame (origin at the lens, x along the heading)."""
     a = math.radians(scene.cam_yaw_deg)
     dx, dy = obj.x - scene.cam_x, obj.y - scene.cam_y
-    return replace(obj, x=dx * math.cos(a) + dy * math.sin(a), y=-dx * math.sin(a) + dy * math.cos(a),
-                   z=obj.z - cam.mount_height_m, yaw_deg=obj.yaw_deg - scene.cam_yaw_deg)
+    moved = object.__new__(Obj)       # replace() would check again what Obj already checked
+    moved.__dict__.update(obj.__dict__, x=dx * math.cos(a) + dy * math.sin(a),
+                          y=-dx * math.sin(a) + dy * math.cos(a), z=obj.z - cam.mount_height_m,
+                          yaw_deg=obj.yaw_deg - scene.cam_yaw_deg)
+    return moved
 
 
 # --- drawing planes: the floor and the walls are planes, so the pixels where one of them is seen
@@ -717,9 +738,10 @@ def _render(scene: Scene, cam: Camera, truth: bool) -> Render:
     # shaded tile, looked up through the same maps as the lit one
     if light.shadows and objs and ldir[2] > 0 and top < h:
         floor_poly = _region(floor_lines, w, h)
-        floor_mask = np.zeros((h, w), np.uint8)
+        floor_mask = np.zeros((h, w), np.uint8)       # 1 where the floor is seen: a bool view
         if floor_poly is not None:
-            _draw(floor_mask, floor_poly, 255)
+            _draw(floor_mask, floor_poly, 1)
+        floor_seen = floor_mask.view(bool)
         towards = (ldir[0], ldir[1], ldir[2])
         z_floor = np.float32(-mount + 1e-3)
         for obj in objs:
@@ -729,21 +751,25 @@ def _render(scene: Scene, cam: Camera, truth: bool) -> Render:
             reach = obj.bound_radius * 1.02 / ldir[2]
             corners = [(float(sx) + ex * reach, float(sy) + ey * reach, -mount)
                        for ex in (-1, 1) for ey in (-1, 1)]
-            x0, y0, x1, y1 = _window(cam, corners)
+            x0, y0, x1, y1 = win = _window(cam, corners)
             y0 = max(y0, top)                 # no floor is seen above row `top`
             if x1 <= x0 or y1 <= y0:
                 continue
             fxc, fyc = cc["fx"][y0:y1, x0:x1], cc["fy"][y0:y1, x0:x1]
-            on = (floor_mask[y0:y1, x0:x1] > 0) & (np.abs(fxc - sx) <= reach) & (np.abs(fyc - sy) <= reach)
-            bx, by, bw, bh = cv2.boundingRect(on.view(np.uint8))
-            if bw == 0:
-                continue
-            if bw * bh < on.size // 2:        # a loose window (the square reaches behind the lens)
+            on = floor_seen[y0:y1, x0:x1]
+            if win == (0, 0, w, h):
+                # the square reaches behind the lens: keep to the floor points inside it (the
+                # shadow lies within it: its reach bounds the bounding sphere's shadow)
+                on = on & (np.abs(fxc - sx) <= reach) & (np.abs(fyc - sy) <= reach)
+                bx, by, bw, bh = cv2.boundingRect(on.view(np.uint8))
+                if bw == 0:
+                    continue
                 x0, y0, x1, y1 = x0 + bx, y0 + by, x0 + bx + bw, y0 + by + bh
                 on = on[by:by + bh, bx:bx + bw]
                 fxc, fyc = fxc[by:by + bh, bx:bx + bw], fyc[by:by + bh, bx:bx + bw]
-            ts, _ = _intersect(obj, (fxc, fyc, z_floor), towards)
-            on &= np.isfinite(ts)
+            on = on & _SHADOWED.get(obj.shape, _shadowed)(obj, (fxc, fyc, z_floor), towards)
+            if not on.any():
+                continue
             shade = cv2.remap(shade_tex, maps[y0 - top:y1 - top, x0:x1], None, cv2.INTER_NEAREST,
                               borderMode=cv2.BORDER_WRAP)
             cv2.copyTo(shade, on.view(np.uint8), color[y0:y1, x0:x1])
@@ -843,12 +869,12 @@ def _truth(i: int, obj: Obj, code_img: np.ndarray, win: tuple[int, int, int, int
     """Measures of object i's visible pixels, all of which lie in its window `win`."""
     mask = np.zeros(code_img.shape, np.uint8)
     x0, y0, x1, y1 = win
-    part = (code_img[y0:y1, x0:x1] == 5 + i).astype(np.uint8)
+    part = (code_img[y0:y1, x0:x1] == 5 + i).view(np.uint8)
     area = int(cv2.countNonZero(part)) if part.size else 0
     bbox = centroid = None
     cut = False
     if area:
-        mask[y0:y1, x0:x1] = part * 255
+        np.multiply(part, np.uint8(255), out=mask[y0:y1, x0:x1])
         bx, by, bw, bh = (int(v) for v in cv2.boundingRect(part))
         bbox = (bx + x0, by + y0, bw, bh)
         m = cv2.moments(part, binaryImage=True)
