@@ -14,6 +14,7 @@ from enum import Enum
 import cv2
 import numpy as np
 
+from ._memory import keep_freed_memory
 from ._validate import check_bgr
 from .blobs import Blob, clean_region, contours_in, measure, pick_largest, square
 from .color import threshold
@@ -96,6 +97,7 @@ class Follower:
     def __init__(self, config: FollowerConfig | None = None) -> None:
         self.config = config or FollowerConfig()
         self._arrived = False
+        keep_freed_memory()       # a frame's temporaries are reused, not faulted in again
 
     @property
     def config(self) -> FollowerConfig:

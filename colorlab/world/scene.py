@@ -20,6 +20,8 @@ from functools import lru_cache
 import cv2
 import numpy as np
 
+from .._memory import keep_freed_memory
+
 __all__ = [
     "ball_scene", "Camera", "FLOORS", "frame", "Lighting", "Obj", "OBJECT_HUES", "ObjectTruth", "paint",
     "place", "Render", "render", "Scene", "SHAPES", "TEX", "TILE_M",
@@ -649,16 +651,76 @@ def render(scene: Scene, camera: Camera | None = None) -> Render:
     >>> render(ball_scene("blue", 1.0, 0.0)).target.area > 0
     True
     """
+    keep_freed_memory()
     return _render(scene, camera or Camera(), truth=True)
 
 
 def frame(scene: Scene, camera: Camera | None = None) -> np.ndarray:
     """Only the image render() would give (what a simulation feeds the follower): no truth."""
+    keep_freed_memory()
     return _render(scene, camera or Camera(), truth=False).image
 
 
 def _render(scene: Scene, cam: Camera, truth: bool) -> Render:
     """render(), measuring each object's truth only when `truth` is set.
+
+    The view (everything before the camera's own effects) is kept for the next call: a robot
+    at rest, or a scene drawn again with another seed, costs only the sensor noise.
+    """
+    h, w = cam.height, cam.width
+    key = _view_key(scene, cam)
+    last = _last_view[0]
+    if key is not None and last is not None and last[0] == key:
+        color, code, windows = last[1]
+    else:
+        color, code, windows = _view(scene, cam)
+        _last_view[0] = (key, (color, code, windows)) if key is not None else None
+
+    img = color
+    if scene.blur > 0:
+        img = cv2.GaussianBlur(img, (0, 0), scene.blur)
+    if scene.noise > 0:
+        # A random window of a fixed bank of Gaussian noise: the same statistics as fresh
+        # noise per frame, at a fraction of the cost (the simulator renders thousands).
+        bank = _scaled_noise(h, w, float(scene.noise))
+        oy, ox = _noise_offset(scene.seed)
+        img = cv2.add(img, bank[oy:oy + h, ox:ox + w], dtype=cv2.CV_8U)
+    else:
+        img = cv2.convertScaleAbs(img)     # round and saturate; every level is >= 0
+    if scene.jpeg_quality is not None:
+        _, buf = cv2.imencode(".jpg", img, [cv2.IMWRITE_JPEG_QUALITY, int(scene.jpeg_quality)])
+        img = cv2.imdecode(buf, cv2.IMREAD_COLOR)
+
+    if cam.upside_down:
+        img = cv2.flip(img, -1)
+    if not truth:
+        return Render(img, (), cam)
+    code_img = code
+    if cam.upside_down:
+        code_img = code_img[::-1, ::-1]
+        windows = [(w - x1, h - y1, w - x0, h - y0) for x0, y0, x1, y1 in windows]
+    truths = tuple(_truth(i, obj, code_img, windows[i], scene, cam)
+                   for i, obj in enumerate(scene.objects))
+    return Render(np.ascontiguousarray(img), truths, cam)
+
+
+_last_view: list = [None]
+"""(key, (color, code, windows)) of the last view drawn, replaced whole (threads see one or the
+other); its arrays are never written once drawn."""
+
+
+def _view_key(scene: Scene, cam: Camera) -> tuple | None:
+    """What the view depends on (not the seed, noise, blur or JPEG, applied after it); None
+    when a colour is a mutable list or an array, which could change behind an equal key."""
+    if not isinstance(scene.wall_bgr, tuple) or any(not isinstance(o.color, (str, tuple))
+                                                    for o in scene.objects):
+        return None
+    return (scene.objects, scene.cam_x, scene.cam_y, scene.cam_yaw_deg, scene.floor, scene.room_m,
+            scene.wall_bgr, scene.lighting, cam)
+
+
+def _view(scene: Scene, cam: Camera) -> tuple[np.ndarray, np.ndarray, list]:
+    """The view before the camera's effects: (BGR float32 0-255, object codes, windows).
 
     The world is moved into the camera's frame (not the rays into the world), so the rays and
     their floor hits are computed once per camera and reused by every frame of a simulation.
@@ -836,32 +898,7 @@ def _render(scene: Scene, cam: Camera, truth: bool) -> Render:
         bgr = cv2.merge([(albedo[ch] * lum + spec) * gain[ch] for ch in range(3)])
         cv2.copyTo(bgr, mine, color[y0:y1, x0:x1])
 
-    img = color
-    if scene.blur > 0:
-        img = cv2.GaussianBlur(img, (0, 0), scene.blur)
-    if scene.noise > 0:
-        # A random window of a fixed bank of Gaussian noise: the same statistics as fresh
-        # noise per frame, at a fraction of the cost (the simulator renders thousands).
-        bank = _scaled_noise(h, w, float(scene.noise))
-        oy, ox = _noise_offset(scene.seed)
-        img = cv2.add(img, bank[oy:oy + h, ox:ox + w], dtype=cv2.CV_8U)
-    else:
-        img = cv2.add(img, 0.0, dtype=cv2.CV_8U)
-    if scene.jpeg_quality is not None:
-        _, buf = cv2.imencode(".jpg", img, [cv2.IMWRITE_JPEG_QUALITY, int(scene.jpeg_quality)])
-        img = cv2.imdecode(buf, cv2.IMREAD_COLOR)
-
-    if cam.upside_down:
-        img = cv2.flip(img, -1)
-    if not truth:
-        return Render(img, (), cam)
-    code_img = code
-    if cam.upside_down:
-        code_img = code_img[::-1, ::-1]
-        windows = [(w - x1, h - y1, w - x0, h - y0) for x0, y0, x1, y1 in windows]
-    truths = tuple(_truth(i, obj, code_img, windows[i], scene, cam)
-                   for i, obj in enumerate(scene.objects))
-    return Render(np.ascontiguousarray(img), truths, cam)
+    return color, code, windows
 
 
 def _truth(i: int, obj: Obj, code_img: np.ndarray, win: tuple[int, int, int, int], scene: Scene,
