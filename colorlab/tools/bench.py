@@ -96,8 +96,13 @@ def sample_frames() -> list[np.ndarray]:
     return [f for f in frames if f.shape[:2] == (480, 640)] or bench_frames()
 
 
-def render_fps(size: tuple[int, int], n: int = 10) -> float:
-    """Frames per second of colorlab.world.scene for a ball and three clutter objects."""
+def render_fps(size: tuple[int, int], n: int = 10, moving: bool = True) -> float:
+    """Frames per second of colorlab.world.scene for a ball and three clutter objects.
+
+    moving: the camera turns a little every frame, as a robot turning to a ball does, so every
+    frame is a new view. Otherwise only the seed changes (a robot at rest): the renderer keeps
+    the view and adds new sensor noise.
+    """
     from ..world.scene import Camera, Obj, ball_scene, place, render
 
     scene = ball_scene("red", 1.0, 10.0).with_objects(
@@ -108,8 +113,9 @@ def render_fps(size: tuple[int, int], n: int = 10) -> float:
     render(scene, cam)
     times = []
     for i in range(n):
+        s = replace(scene, seed=i, cam_yaw_deg=0.1 * (i + 1) if moving else 0.0)
         t0 = time.perf_counter()
-        render(replace(scene, seed=i), cam)
+        render(s, cam)
         times.append(time.perf_counter() - t0)
     return 1.0 / float(np.median(times))      # the median frame: a busy spell moves it least
 
@@ -140,6 +146,7 @@ def run(frames: Sequence[np.ndarray] | None = None, repeats: int = 5,
         "cvtcolor_vs_lecture": ratio["floor"],
         "half_same_choice": same_choice(frames, full, half),
         **({"render_fps_320": render_fps((240, 320), 30), "render_fps_640": render_fps((480, 640), 30),
+            "render_fps_640_rest": render_fps((480, 640), 30, moving=False),
             "tuner_ms": tuner_ms(frames)} if scene else {}),
     }
 
@@ -155,8 +162,10 @@ def report(r: dict[str, float]) -> str:
         f"  cv2.cvtColor alone (the floor)   {r['cvtcolor_ms']:7.3f} ms   "
         f"{r['cvtcolor_vs_lecture']:.2f} x lecture",
         f"  same target at scale .5: {r['half_same_choice'] * 100:.0f}% of frames",
-        *([f"scene renderer: {r['render_fps_320']:.0f} frames/s at 320x240, "
-           f"{r['render_fps_640']:.0f} frames/s at 640x480"] if "render_fps_320" in r else []),
+        *([f"scene renderer, a new view every frame: {r['render_fps_320']:.0f} frames/s at 320x240, "
+           f"{r['render_fps_640']:.0f} frames/s at 640x480 (the camera: 30); the same view again "
+           f"(a robot at rest, new noise): {r['render_fps_640_rest']:.0f} frames/s at 640x480"]
+          if "render_fps_320" in r else []),
         *([f"HSV tuner: {r['tuner_ms']:.1f} ms per slider change at 640x480 (target < 50)"]
           if r.get("tuner_ms") is not None else []),
     ])

@@ -158,3 +158,31 @@ def test_renders_keep_the_original_renderers_truth_and_look(name):
     diff = np.abs(r.image.astype(np.int16) - old).max(axis=2)
     assert diff.mean() < 0.1                      # measured: at most 0.06 (rounding, 1 level)
     assert (diff > 3).mean() < 0.001              # measured: at most 0.03 % (a wall corner seam)
+
+
+def test_a_view_is_kept_only_while_everything_it_depends_on_is_the_same():
+    """The renderer keeps the last view (a robot at rest renders it again with new noise);
+    whatever changes the view must draw it anew, and a kept view must equal a fresh one."""
+    import colorlab.world.scene as scene_mod
+
+    a = ball_scene("red", 1.0, 10.0, seed=1)
+    fresh = {}
+    for name, s in (("a", a), ("a2", replace(a, seed=2)), ("dim", replace(a, lighting=Lighting(ambient=0.3))),
+                    ("turned", replace(a, cam_yaw_deg=0.5)), ("tiles", replace(a, floor="tiles"))):
+        scene_mod._last_view[0] = None
+        fresh[name] = render(s)
+    render(a)
+    for name, s in (("a2", replace(a, seed=2)), ("a", a), ("dim", replace(a, lighting=Lighting(ambient=0.3))),
+                    ("turned", replace(a, cam_yaw_deg=0.5)), ("a", a), ("tiles", replace(a, floor="tiles"))):
+        r = render(s)
+        assert r.image.tobytes() == fresh[name].image.tobytes(), name
+        assert [o.as_dict() for o in r.objects] == [o.as_dict() for o in fresh[name].objects], name
+    assert fresh["a"].image.tobytes() != fresh["a2"].image.tobytes()      # the noise is new
+    for other in ("dim", "turned", "tiles"):
+        assert np.abs(fresh[other].image.astype(int) - fresh["a"].image).mean() > 1, other
+    # a colour given as a list can change behind an equal-looking scene: never kept
+    paint_list = [40, 40, 200]
+    s = Scene((Obj("ball", paint_list, 1.0, 0.0, 0.08),), noise=0)
+    before = render(s).image
+    paint_list[:] = [200, 40, 40]
+    assert np.abs(render(s).image.astype(int) - before).max() > 100
