@@ -192,30 +192,38 @@ def tuner_ms(frames: Sequence[np.ndarray], repeats: int = 3) -> float | None:
 
 def sim_speed(duration_s: float = 30.0) -> list[tuple[str, float, float, float]]:
     """(setting, wall seconds, simulated seconds per wall second, per CPU second) for a
-    full-length run. CPU time shows what the run costs when other work shares the machine."""
+    full-length run. CPU time shows what the run costs when other work shares the machine.
+
+    The robot reaches the ball after about 14 s and waits there, where the renderer keeps the
+    view; the rolling ball keeps it moving, so that every frame is a new view."""
     from ..world.scene import Camera
     from ..world.sim import Burger, Scenario, simulate
 
     out = []
-    for label, cam, scale in (("640x480, rendered at 320x240 (default)", Camera(upside_down=True), 0.5),
-                              ("640x480, rendered at full size", Camera(upside_down=True), 1.0),
-                              ("320x240 camera", Camera(320, 240, upside_down=True), 1.0)):
+    rolling = Scenario(distance_m=1.0, bearing_deg=0.0, target_velocity=(0.06, 0.0))
+    for label, cam, scale, sc in (
+            ("640x480, rendered at 320x240 (default)", Camera(upside_down=True), 0.5, Scenario()),
+            ("640x480, rendered at full size", Camera(upside_down=True), 1.0, Scenario()),
+            ("320x240 camera", Camera(320, 240, upside_down=True), 1.0, Scenario()),
+            ("default camera, a ball rolling away", Camera(upside_down=True), 0.5, rolling)):
         t0, c0 = time.perf_counter(), time.process_time()
-        r = simulate(scenario=Scenario(), duration_s=duration_s, robot=Burger(camera=cam),
+        r = simulate(scenario=sc, duration_s=duration_s, robot=Burger(camera=cam),
                      render_scale=scale, stop_when_settled=False)
         wall, cpu = time.perf_counter() - t0, time.process_time() - c0
         out.append((label, wall, r.metrics.duration_s / wall, r.metrics.duration_s / cpu))
     return out
 
 
-def sweep_seconds(gains: int = 10, duration_s: float = 6.0) -> tuple[float, float]:
-    """(wall, CPU) seconds of lesson 05's angular_gain sweep with `gains` values."""
+def sweep_seconds(gains: int = 10, duration_s: float = 6.0,
+                  render_scale: float = 0.25) -> tuple[float, float]:
+    """(wall, CPU) seconds of lesson 05's angular_gain sweep with `gains` values, rendered as
+    lesson 05 renders it (a quarter of the camera's size, scaled up for the follower)."""
     from ..world.sim import Scenario, sweep
 
     t0, c0 = time.perf_counter(), time.process_time()
     sweep(Scenario(distance_m=1.5, bearing_deg=20.0),
           {"angular_gain": list(np.linspace(0.001, 0.01, gains))},
-          duration_s=duration_s, stop_when_settled=False)
+          duration_s=duration_s, stop_when_settled=False, render_scale=render_scale)
     return time.perf_counter() - t0, time.process_time() - c0
 
 

@@ -95,8 +95,10 @@ def cmd_bench(args: argparse.Namespace) -> int:
         for label, wall, ratio, cpu_ratio in bench.sim_speed():
             print(f"  {label:<40} {wall:5.1f} s wall   {ratio:4.1f} x real time "
                   f"({cpu_ratio:4.1f} x per CPU second)")
-        wall, cpu = bench.sweep_seconds()
-        print(f"  10-gain sweep, 6 s each (lesson 05)      {wall:5.1f} s wall   ({cpu:4.1f} s CPU)")
+        for scale in (0.25, 0.5):
+            wall, cpu = bench.sweep_seconds(render_scale=scale)
+            where = "as lesson 05 renders" if scale == 0.25 else "at the default render"
+            print(f"  10-gain sweep, 6 s each, {where:<21} {wall:5.1f} s wall   ({cpu:4.1f} s CPU)")
     return 0
 
 

@@ -501,7 +501,8 @@ def _noise_bank(h: int, w: int) -> np.ndarray:
 def _noise_offset(seed: int) -> tuple[int, int]:
     """Where frame `seed` takes its window of the noise bank. Seeding a generator costs more
     than the rest of the noise; a sweep's runs reuse the same seeds, so they are remembered."""
-    oy, ox = (int(v) for v in np.random.default_rng(seed).integers(0, _NOISE_PAD, 2))
+    # Generator(PCG64(seed)) is what default_rng(seed) builds, without its argument checks
+    oy, ox = (int(v) for v in np.random.Generator(np.random.PCG64(seed)).integers(0, _NOISE_PAD, 2))
     return oy, ox
 
 
@@ -844,7 +845,8 @@ def _view(scene: Scene, cam: Camera) -> tuple[np.ndarray, np.ndarray, list]:
     lens = (np.float32(0), np.float32(0), np.float32(0))
     for i, obj in enumerate(objs):
         oc = obj.center
-        dist = float(np.linalg.norm(oc))
+        ocx, ocy, ocz = (float(v) for v in oc)
+        dist = math.sqrt(ocx * ocx + ocy * ocy + ocz * ocz)
         rad = obj.bound_radius * 1.02
         win = (0, 0, w, h) if dist <= rad else _window(cam, _box(oc, rad))
         if win == (0, 0, w, h) and dist > rad:
@@ -861,7 +863,7 @@ def _view(scene: Scene, cam: Camera) -> tuple[np.ndarray, np.ndarray, list]:
         rays = (cc["dx"][y0:y1, x0:x1], cc["dy"][y0:y1, x0:x1], cc["dz"][y0:y1, x0:x1])
         t = cc["t_floor"][y0:y1, x0:x1].copy()
         for ncx, ncy, offset, _, _ in walls:
-            if ncx * oc[0] + ncy * oc[1] - offset > rad + 1e-3:
+            if ncx * ocx + ncy * ocy - offset > rad + 1e-3:
                 continue    # wholly on the room's side of this wall: it is behind every hit
             denom = rays[0] * ncx + rays[1] * ncy
             with np.errstate(divide="ignore", invalid="ignore"):
