@@ -14,8 +14,8 @@ import pytest
 ROOT = Path(__file__).resolve().parents[1]
 LIB = ROOT / "colorlab"
 
-# The lecture's steps, in the order the data flows, plus the private input checks.
-PIPELINE = {"__init__", "_compat", "_validate", "color", "blobs", "control", "config", "follower",
+# The lecture's steps, in the order the data flows, plus the private input checks and allocator tuning.
+PIPELINE = {"__init__", "_compat", "_memory", "_validate", "color", "blobs", "control", "config", "follower",
             "overlay", "rosimg", "calibrate", "safety"}
 # Each layer may import the layers before it and itself, never a later one.
 LAYERS = ["pipeline", "world", "classroom", "tools"]

@@ -1,0 +1,1 @@
+../../../colorlab/_memory.py
