@@ -757,8 +757,8 @@ def _view(scene: Scene, cam: Camera) -> tuple[np.ndarray, np.ndarray, list]:
     # walls cover everything.
     lit_tex, shade_tex = _lit_floor(scene.floor, light, floor_nl)
     s = TEX / TILE_M
-    to_tex = np.array([(cos_y * s, -sin_y * s, scene.cam_x * s - 0.5),
-                       (sin_y * s, cos_y * s, scene.cam_y * s - 0.5)])
+    to_tex = np.array([(cos_y * s, -sin_y * s, scene.cam_x * s),
+                       (sin_y * s, cos_y * s, scene.cam_y * s)])
     # per wall, in pixel terms: the two edges of its sector of view, the line below which the
     # floor is nearer than the wall, and the top of the skirting board
     lines = (np.array([row for ncx, ncy, offset, ca, cb in walls for row in (
@@ -769,12 +769,13 @@ def _view(scene: Scene, cam: Camera) -> tuple[np.ndarray, np.ndarray, list]:
     top = h if reach_poly is None else max(0, int(math.floor(min(p[1] for p in reach_poly))) - 1)
     color = np.empty((h, w, 3), np.float32)
     color[:top] = 0
-    # remap rounds to nearest: m - 0.5 rounds to floor(m), which is trunc(m) for m >= 0; below
-    # 0 trunc is one more (the -0.5 is in to_tex)
-    maps = np.zeros((0, w, 2), np.float32)
+    # The texel of each pixel, as integer maps: numpy's cast truncates toward zero, and the low
+    # 8 bits of an int16 are its value mod 256 (TEX), negative or past int16 alike. Coordinates
+    # inside the tile keep remap on its fast path: its BORDER_WRAP costs 2.5 times as much.
+    maps = np.zeros((0, w, 2), np.int16)
     if top < h:
-        maps = cv2.transform(cc["floor_xy"][top:], to_tex)
-        maps += cv2.threshold(maps, -0.5, 1, cv2.THRESH_BINARY_INV)[1]
+        maps = cv2.transform(cc["floor_xy"][top:], to_tex).astype(np.int16)
+        np.bitwise_and(maps, TEX - 1, out=maps)
         out = cv2.remap(lit_tex, maps, None, cv2.INTER_NEAREST, dst=color[top:],
                         borderMode=cv2.BORDER_WRAP)
         if out is not None and out.ctypes.data != color[top:].ctypes.data:
