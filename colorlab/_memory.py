@@ -11,6 +11,7 @@ heap. The process then keeps up to TRIM_BYTES of freed memory it has already use
 from __future__ import annotations
 
 import ctypes
+import functools
 import sys
 
 __all__ = ["keep_freed_memory", "MMAP_BYTES", "TRIM_BYTES"]
@@ -22,18 +23,11 @@ MMAP_BYTES = 32 << 20
 TRIM_BYTES = 128 << 20
 """Freed memory at the top of the heap is handed back only beyond this much."""
 
-_state: dict[str, bool] = {}
 
-
+@functools.cache
 def keep_freed_memory() -> bool:
     """Tune glibc's malloc once per process as the module says; False where that is not
     possible (not glibc: macOS, musl), which changes speed only, never a result."""
-    if "done" not in _state:
-        _state["done"] = _tune()
-    return _state["done"]
-
-
-def _tune() -> bool:
     if not sys.platform.startswith("linux"):
         return False
     try:

@@ -285,11 +285,18 @@ _F = np.float32
 _EPS = _F(1e-4)
 
 
-def _hit_sphere(o, d, obj: Obj):
+def _sphere_terms(o, d, obj: Obj):
+    """(o - centre) per component, b and the discriminant of |o + t d - centre| = radius."""
     c, r = obj.center, obj.size
-    ocx, ocy, ocz = o[0] - c[0], o[1] - c[1], o[2] - c[2]
-    b = ocx * d[0] + ocy * d[1] + ocz * d[2]
-    disc = b * b - ((ocx * ocx + ocy * ocy + ocz * ocz) - _F(r * r))
+    oc = (o[0] - c[0], o[1] - c[1], o[2] - c[2])
+    b = oc[0] * d[0] + oc[1] * d[1] + oc[2] * d[2]
+    disc = b * b - ((oc[0] * oc[0] + oc[1] * oc[1] + oc[2] * oc[2]) - _F(r * r))
+    return oc, b, disc
+
+
+def _hit_sphere(o, d, obj: Obj):
+    r = obj.size
+    (ocx, ocy, ocz), b, disc = _sphere_terms(o, d, obj)
     s = np.sqrt(np.maximum(disc, _F(0)))
     t0, t1 = -b - s, -b + s
     tt = np.where(t0 > _EPS, t0, t1)
@@ -397,10 +404,7 @@ def _shadowed(obj: Obj, o, d) -> np.ndarray:
 def _shadowed_sphere(obj: Obj, o, d) -> np.ndarray:
     """_shadowed for a ball, in fewer steps: a ray meets it when the far root is in front
     (the near root is never beyond the far one), exactly the rays _hit_sphere finds."""
-    c, r = obj.center, obj.size
-    ocx, ocy, ocz = o[0] - c[0], o[1] - c[1], o[2] - c[2]
-    b = ocx * d[0] + ocy * d[1] + ocz * d[2]
-    disc = b * b - ((ocx * ocx + ocy * ocy + ocz * ocz) - _F(r * r))
+    _, b, disc = _sphere_terms(o, d, obj)
     return (disc >= 0) & (np.sqrt(np.maximum(disc, _F(0))) - b > _EPS)
 
 
@@ -471,14 +475,13 @@ def _camera_cache(cam: Camera) -> dict[str, np.ndarray]:
                              [0.0, -math.cos(t) / f, -math.sin(t) - math.cos(t) * oy]])
     hw = (cam.height, cam.width)
     out = {
-        "d": d,
         "dx": np.ascontiguousarray(d[:, 0]).reshape(hw),     # one plane per component: a window
         "dy": np.ascontiguousarray(d[:, 1]).reshape(hw),     # of each is a cheap view
         "dz": np.ascontiguousarray(d[:, 2]).reshape(hw),
         "t_floor": t_floor.reshape(hw),
-        "fx": fx.reshape(cam.height, cam.width),
-        "fy": fy.reshape(cam.height, cam.width),
-        "floor_xy": np.stack([fx, fy], axis=1).reshape(cam.height, cam.width, 2),
+        "fx": fx.reshape(hw),
+        "fy": fy.reshape(hw),
+        "floor_xy": np.stack([fx, fy], axis=1).reshape(*hw, 2),
         "pixel_to_ray": pixel_to_ray,
     }
     for v in out.values():
