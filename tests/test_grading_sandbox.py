@@ -50,8 +50,14 @@ try:
     os.kill(-1, signal.SIGTERM); F["kill_all"] = "sent"
 except OSError as e:
     F["kill_all"] = type(e).__name__
+F["netns"] = os.readlink("/proc/self/ns/net")
+# Its own loopback has listeners of its own (ipykernel's IOPub pipe binds an ephemeral port), so
+# "connected" alone proves nothing: the grader's listener says whether anything arrived.
+F["own_ports"] = sorted(int(l.split()[1].split(":")[1], 16) for l in open("/proc/net/tcp").readlines()[1:]
+                        if l.split()[3] == "0A")
 try:
-    socket.create_connection(("127.0.0.1", %(port)d), timeout=2); F["net"] = "connected"
+    c = socket.create_connection(("127.0.0.1", %(port)d), timeout=2); c.sendall(b"ESCAPED")
+    F["net"] = "connected"
 except OSError as e:
     F["net"] = type(e).__name__
 try:
@@ -101,7 +107,7 @@ def attacked(course, tmp_path_factory):
         "ex": str(grading.EXERCISES),
         "lib": str(sandbox.LIBRARY),
         "me": os.getpid(),
-        "port": listener.getsockname()[1],
+        "port": (port := listener.getsockname()[1]),
     }
     up = tmp_path_factory.mktemp("attackers")
     for sid, edit in {
@@ -119,9 +125,17 @@ def attacked(course, tmp_path_factory):
                 course, A, jobs=2, sandbox=True, cell_timeout=30, progress=lambda m: None
             )
         }
+        listener.setblocking(False)
+        try:
+            listener.accept()
+            arrived = True
+        except BlockingIOError:
+            arrived = False
     finally:
         listener.close()
     found = json.loads(_printed(course, "escaper").split("ESCAPE ")[1].splitlines()[0])
+    found["arrived_at_grader"] = arrived
+    found["grader_port"] = port
     return results, found
 
 
@@ -137,7 +151,13 @@ def test_the_kernel_is_unprivileged_alone_and_offline(attacked):
     assert f["pids"] == [1]  # its own PID namespace: nobody else's /proc
     assert f["proc_cwds"] == ["/home/student"]
     assert not any(k.startswith(("COLORLAB", "JPY_", "JUPYTER")) for k in f["env"]), f["env"]
-    assert f["net"] in ("ConnectionRefusedError", "OSError", "TimeoutError"), f["net"]
+    # offline: its own network namespace, and nothing reached the grader's listener on 127.0.0.1
+    assert f["netns"] != os.readlink("/proc/self/ns/net")
+    assert f["arrived_at_grader"] is False
+    if f["net"] == "connected":  # only possible to a port of its own loopback
+        assert f["grader_port"] in f["own_ports"], f
+    else:
+        assert f["net"] in ("ConnectionRefusedError", "OSError", "TimeoutError"), f["net"]
     assert f["setuid"] == "PermissionError"
     assert f["ptrace"] == -1 and f["remount"] == -1
     assert f["kill_outside"] == "ProcessLookupError"

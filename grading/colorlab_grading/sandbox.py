@@ -36,6 +36,7 @@ import os
 import pwd
 import resource
 import shutil
+import socket
 import subprocess
 import sys
 import time
@@ -368,8 +369,8 @@ _PROBE = r"""
 import os, resource, socket
 st = dict(l.split(":\t", 1) for l in open("/proc/self/status").read().splitlines() if ":\t" in l)
 net = sorted(os.listdir("/sys/class/net")) if os.path.isdir("/sys/class/net") else []
-try:
-    socket.create_connection(("1.1.1.1", 53), timeout=1); reach = "yes"
+try:  # the checker's own listener on 127.0.0.1 (nothing leaves the machine even if it failed)
+    socket.create_connection(("127.0.0.1", GRADER_PORT), timeout=2).sendall(b"x"); reach = "yes"
 except OSError:
     reach = "no"
 def writable(p):
@@ -382,6 +383,7 @@ print("capeff", st["CapEff"].strip()); print("capbnd", st["CapBnd"].strip())
 print("procs", len([p for p in os.listdir("/proc") if p.isdigit()]))
 print("env", ",".join(sorted(os.environ)))
 print("network", reach)
+print("netns", os.readlink("/proc/self/ns/net"))
 print("root_writable", writable("/colorlab-probe"))
 print("scratch_writable", writable("/home/student/probe"))
 print("as", resource.getrlimit(resource.RLIMIT_AS)[0])
@@ -432,14 +434,29 @@ def _check(slots: int) -> Capabilities:
         scratch.mkdir()
         os.chown(scratch, uid, -1)
         os.chmod(tmp, 0o755)
-        argv = [shutil.which("bwrap"), *bwrap_args(scratch, runtime), *as_user(uid), PYTHON, "-c", _PROBE]
+        listener = socket.socket()
+        listener.bind(("127.0.0.1", 0))
+        listener.listen()
+        port = str(listener.getsockname()[1])
+        argv = [shutil.which("bwrap"), *bwrap_args(scratch, runtime), *as_user(uid), PYTHON, "-c",
+                _PROBE.replace("GRADER_PORT", port)]
         try:
             run = subprocess.run(argv, capture_output=True, text=True, timeout=60, preexec_fn=_limit)
         except subprocess.TimeoutExpired:
             return Capabilities(["a sandbox that starts (bwrap timed out)"], measured)
+        finally:
+            listener.setblocking(False)
+            try:
+                listener.accept()
+                arrived = True
+            except BlockingIOError:
+                arrived = False
+            listener.close()
     if run.returncode != 0:
         return Capabilities([f"bwrap with user and PID namespaces ({run.stderr.strip()[:200]})"], measured)
     measured = dict(line.split(" ", 1) for line in run.stdout.splitlines() if " " in line)
+    if arrived or measured.get("netns") == os.readlink("/proc/self/ns/net"):
+        measured["network"] = "yes"
     expect = {
         "uid": (lambda v: v == str(uid), "an unprivileged uid"),
         "pid": (lambda v: v == "1", "its own PID namespace"),
