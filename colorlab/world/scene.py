@@ -643,10 +643,21 @@ def _window(cam: Camera, points) -> tuple[int, int, int, int]:
             min(cam.width, math.ceil(max(us)) + 2), min(cam.height, math.ceil(max(vs)) + 2))
 
 
-def _box(c, r: float) -> list[tuple[float, float, float]]:
-    """The 8 corners of the cube of half-side r around c."""
-    cx, cy, cz = (float(v) for v in c)
-    return [(cx + sx * r, cy + sy * r, cz + sz * r) for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)]
+def _corners(obj: Obj, grow: float = 1.02) -> list[tuple[float, float, float]]:
+    """8 corners of a box holding the object, grown by `grow` about its centre: the cube around
+    a ball, the cube itself turned by its yaw, the upright box around a cylinder or cone. A
+    convex object lies inside, so its image (and its shadow) lies inside theirs: a window from
+    them misses none of its pixels, and is about half the area the bounding sphere's cube gives."""
+    cx, cy, cz = obj.x, obj.y, obj.z + obj.h / 2
+    hz = grow * obj.h / 2
+    if obj.shape == "cube":
+        a = math.radians(obj.yaw_deg)
+        r = grow * obj.size
+        ux, uy, vx, vy = r * math.cos(a), r * math.sin(a), -r * math.sin(a), r * math.cos(a)
+        return [(cx + i * ux + j * vx, cy + i * uy + j * vy, cz + k * hz)
+                for i in (-1, 1) for j in (-1, 1) for k in (-1, 1)]
+    r = grow * obj.size
+    return [(cx + i * r, cy + j * r, cz + k * hz) for i in (-1, 1) for j in (-1, 1) for k in (-1, 1)]
 
 
 def render(scene: Scene, camera: Camera | None = None) -> Render:
@@ -811,13 +822,27 @@ def _view(scene: Scene, cam: Camera) -> tuple[np.ndarray, np.ndarray, list]:
         floor_seen = floor_mask.view(bool)
         towards = (ldir[0], ldir[1], ldir[2])
         z_floor = np.float32(-mount + 1e-3)
+        lx, ly, lz = (float(v) for v in ldir)
+        z_up = float(z_floor)
         for obj in objs:
-            c = obj.center
-            fall = (c[2] + mount) / ldir[2]
-            sx, sy = c[0] - ldir[0] * fall, c[1] - ldir[1] * fall
-            reach = obj.bound_radius * 1.02 / ldir[2]
-            corners = [(float(sx) + ex * reach, float(sy) + ey * reach, -mount)
-                       for ex in (-1, 1) for ey in (-1, 1)]
+            # the shadow lies within the floor rectangle holding the box corners moved down the
+            # light onto the plane the shadow rays start from (for a ball: the rectangle around
+            # its shadow's ellipse, semi-axes r / lz along the light and r across it)
+            if obj.shape == "ball":
+                c, r = obj.center, obj.size * 1.02
+                fall = (float(c[2]) - z_up) / lz
+                sx, sy = float(c[0]) - lx * fall, float(c[1]) - ly * fall
+                hl = math.hypot(lx, ly)
+                ux, uy = (lx / hl, ly / hl) if hl > 1e-9 else (1.0, 0.0)
+                big = r / lz
+                ex, ey = math.hypot(big * ux, r * uy), math.hypot(big * uy, r * ux)
+                fx0, fx1, fy0, fy1 = sx - ex, sx + ex, sy - ey, sy + ey
+            else:
+                on_floor = [(x - lx * (z - z_up) / lz, y - ly * (z - z_up) / lz)
+                            for x, y, z in _corners(obj)]
+                fx0, fx1 = min(p[0] for p in on_floor), max(p[0] for p in on_floor)
+                fy0, fy1 = min(p[1] for p in on_floor), max(p[1] for p in on_floor)
+            corners = [(fx, fy, -mount) for fx in (fx0, fx1) for fy in (fy0, fy1)]
             x0, y0, x1, y1 = win = _window(cam, corners)
             y0 = max(y0, top)                 # no floor is seen above row `top`
             if x1 <= x0 or y1 <= y0:
@@ -827,7 +852,7 @@ def _view(scene: Scene, cam: Camera) -> tuple[np.ndarray, np.ndarray, list]:
             if win == (0, 0, w, h):
                 # the square reaches behind the lens: keep to the floor points inside it (the
                 # shadow lies within it: its reach bounds the bounding sphere's shadow)
-                on = on & (np.abs(fxc - sx) <= reach) & (np.abs(fyc - sy) <= reach)
+                on = on & (fxc >= fx0) & (fxc <= fx1) & (fyc >= fy0) & (fyc <= fy1)
                 bx, by, bw, bh = cv2.boundingRect(on.view(np.uint8))
                 if bw == 0:
                     continue
@@ -852,7 +877,7 @@ def _view(scene: Scene, cam: Camera) -> tuple[np.ndarray, np.ndarray, list]:
         ocx, ocy, ocz = (float(v) for v in oc)
         dist = math.sqrt(ocx * ocx + ocy * ocy + ocz * ocz)
         rad = obj.bound_radius * 1.02
-        win = (0, 0, w, h) if dist <= rad else _window(cam, _box(oc, rad))
+        win = (0, 0, w, h) if dist <= rad else _window(cam, _corners(obj))
         if win == (0, 0, w, h) and dist > rad:
             # the box reaches behind the lens: the window of the rays that can meet the
             # bounding sphere (within its angle of the direction to its centre) instead
