@@ -308,7 +308,9 @@ def _hit_sphere(o, d, obj: Obj):
     return t, normals
 
 
-def _hit_box(o, d, obj: Obj):
+def _box_slabs(o, d, obj: Obj):
+    """The ray in the box's own frame (lo, ld), its yaw (ca, sa), where it enters and leaves
+    the three slabs (near, far) and where it meets the box in front (ok)."""
     a = math.radians(obj.yaw_deg)
     ca, sa = _F(math.cos(a)), _F(math.sin(a))
     c = obj.center
@@ -324,7 +326,11 @@ def _hit_box(o, d, obj: Obj):
             lo_t, hi_t = np.minimum(t1, t2), np.maximum(t1, t2)
             near = lo_t if near is None else np.fmax(near, lo_t)      # fmax, fmin: NaN-blind
             far = hi_t if far is None else np.fmin(far, hi_t)
-    ok = (far >= near) & (far > _EPS)
+    return lo, ld, ca, sa, near, far, (far >= near) & (far > _EPS)
+
+
+def _hit_box(o, d, obj: Obj):
+    lo, ld, ca, sa, near, far, ok = _box_slabs(o, d, obj)
     tt = np.where(near > _EPS, near, far)
     t = np.where(ok, tt, _F(np.inf)).astype(np.float32, copy=False)
 
@@ -341,8 +347,10 @@ def _hit_box(o, d, obj: Obj):
     return t, normals
 
 
-def _hit_cylinder(o, d, obj: Obj):
-    r, rr, z0, z1 = _F(obj.size), _F(obj.size * obj.size), _F(obj.z), _F(obj.z + obj.h)
+def _cylinder_terms(o, d, obj: Obj):
+    """The side's hit (ts, where `side`) and the top cap's (tc, where `in_cap` it lies within
+    the rim), each on its own; px, py is the ray's origin from the axis."""
+    rr, z0, z1 = _F(obj.size * obj.size), _F(obj.z), _F(obj.z + obj.h)
     px, py, oz = o[0] - _F(obj.x), o[1] - _F(obj.y), o[2]
     dx, dy, dz = d
     a = dx * dx + dy * dy
@@ -352,11 +360,19 @@ def _hit_cylinder(o, d, obj: Obj):
         ts = (-b - np.sqrt(np.maximum(disc, _F(0)))) / a
         zs = oz + ts * dz
         side = (disc >= 0) & (a > _F(1e-9)) & (ts > _EPS) & (zs >= z0) & (zs <= z1)
-        t = np.where(side, ts, _F(np.inf)).astype(np.float32, copy=False)
         tc = (z1 - oz) / dz
         xc, yc = px + tc * dx, py + tc * dy
-        cap = (tc > _EPS) & (xc * xc + yc * yc <= rr) & (tc < t)
-        t = np.where(cap, tc, t).astype(np.float32, copy=False)
+        in_cap = (tc > _EPS) & (xc * xc + yc * yc <= rr)
+    return px, py, ts, side, tc, in_cap
+
+
+def _hit_cylinder(o, d, obj: Obj):
+    r = _F(obj.size)
+    dx, dy, _ = d
+    px, py, ts, side, tc, in_cap = _cylinder_terms(o, d, obj)
+    t = np.where(side, ts, _F(np.inf)).astype(np.float32, copy=False)
+    cap = in_cap & (tc < t)
+    t = np.where(cap, tc, t).astype(np.float32, copy=False)
 
     def normals():
         on_side = side & ~cap
@@ -367,7 +383,9 @@ def _hit_cylinder(o, d, obj: Obj):
     return t, normals
 
 
-def _hit_cone(o, d, obj: Obj):
+def _cone_roots(o, d, obj: Obj):
+    """The ray from the apex (px, py, pz), the cone's k2 = (r / h)^2, and both roots of its
+    quadric with where each is a hit in front within the cone's height."""
     h, r = obj.h, obj.size
     k2 = _F((r / h) ** 2)
     hf = _F(h)
@@ -378,12 +396,20 @@ def _hit_cone(o, d, obj: Obj):
     c = px * px + py * py - k2 * pz * pz
     disc = b * b - a * c
     s = np.sqrt(np.maximum(disc, _F(0)))
-    t = np.full(np.broadcast(disc, dx, px).shape, np.inf, np.float32)
+    roots = []
     with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
         for tc in ((-b - s) / a, (-b + s) / a):
             z = pz + tc * dz
-            ok = (disc >= 0) & (np.abs(a) > _F(1e-9)) & (tc > _EPS) & (z <= 0) & (z >= -hf) & (tc < t)
-            t = np.where(ok, tc, t).astype(np.float32, copy=False)
+            roots.append((tc, (disc >= 0) & (np.abs(a) > _F(1e-9)) & (tc > _EPS) & (z <= 0) & (z >= -hf)))
+    return (px, py, pz), k2, roots, np.broadcast(disc, dx, px).shape
+
+
+def _hit_cone(o, d, obj: Obj):
+    (px, py, pz), k2, roots, shape = _cone_roots(o, d, obj)
+    dx, dy, dz = d
+    t = np.full(shape, np.inf, np.float32)
+    for tc, ok in roots:
+        t = np.where(ok & (tc < t), tc, t).astype(np.float32, copy=False)
 
     def normals():
         tt = np.where(np.isfinite(t), t, _F(0))
@@ -396,19 +422,33 @@ def _hit_cone(o, d, obj: Obj):
 _HIT = {"ball": _hit_sphere, "cube": _hit_box, "cylinder": _hit_cylinder, "cone": _hit_cone}
 
 
-def _shadowed(obj: Obj, o, d) -> np.ndarray:
-    """Where the rays meet the object at all: those floor points lie in its shadow."""
-    return np.isfinite(_HIT[obj.shape](o, d, obj)[0])
-
-
 def _shadowed_sphere(obj: Obj, o, d) -> np.ndarray:
-    """_shadowed for a ball, in fewer steps: a ray meets it when the far root is in front
-    (the near root is never beyond the far one), exactly the rays _hit_sphere finds."""
+    """Where the rays meet the ball at all (those floor points lie in its shadow): where the
+    far root is in front (the near root is never beyond it), exactly the rays _hit_sphere finds."""
     _, b, disc = _sphere_terms(o, d, obj)
     return (disc >= 0) & (np.sqrt(np.maximum(disc, _F(0))) - b > _EPS)
 
 
-_SHADOWED = {"ball": _shadowed_sphere}
+def _shadowed_box(obj: Obj, o, d) -> np.ndarray:
+    """Where the rays meet the cube (the rays _hit_box finds: its entry or exit is in front)."""
+    return _box_slabs(o, d, obj)[-1]
+
+
+def _shadowed_cylinder(obj: Obj, o, d) -> np.ndarray:
+    """Where the rays meet the cylinder: its side or its top (a miss of one never hides the other)."""
+    _, _, _, side, _, in_cap = _cylinder_terms(o, d, obj)
+    return side | in_cap
+
+
+def _shadowed_cone(obj: Obj, o, d) -> np.ndarray:
+    """Where the rays meet the cone: at either root."""
+    roots = _cone_roots(o, d, obj)[2]
+    return roots[0][1] | roots[1][1]
+
+
+# Shadow rays need only whether they meet an object, not where: fewer steps than _HIT.
+_SHADOWED = {"ball": _shadowed_sphere, "cube": _shadowed_box, "cylinder": _shadowed_cylinder,
+             "cone": _shadowed_cone}
 
 
 def _intersect(obj: Obj, o, d):
@@ -859,7 +899,7 @@ def _view(scene: Scene, cam: Camera) -> tuple[np.ndarray, np.ndarray, list]:
                 x0, y0, x1, y1 = x0 + bx, y0 + by, x0 + bx + bw, y0 + by + bh
                 on = on[by:by + bh, bx:bx + bw]
                 fxc, fyc = fxc[by:by + bh, bx:bx + bw], fyc[by:by + bh, bx:bx + bw]
-            on = on & _SHADOWED.get(obj.shape, _shadowed)(obj, (fxc, fyc, z_floor), towards)
+            on = on & _SHADOWED[obj.shape](obj, (fxc, fyc, z_floor), towards)
             if not on.any():
                 continue
             shade = cv2.remap(shade_tex, maps[y0 - top:y1 - top, x0:x1], None, cv2.INTER_NEAREST,
