@@ -14,6 +14,8 @@ distance and bearing, so detectors can be scored exactly. Same scene and seed ->
 from __future__ import annotations
 
 import math
+import os
+from concurrent.futures import Future, ThreadPoolExecutor
 from dataclasses import dataclass, field, replace
 from functools import lru_cache
 
@@ -731,32 +733,55 @@ def _render(scene: Scene, cam: Camera, truth: bool) -> Render:
         color, code, windows = _view(scene, cam)
         _last_view[0] = (key, (color, code, windows)) if key is not None else None
 
-    img = color
-    if scene.blur > 0:
-        img = cv2.GaussianBlur(img, (0, 0), scene.blur)
-    if scene.noise > 0:
-        # A random window of a fixed bank of Gaussian noise: the same statistics as fresh
-        # noise per frame, at a fraction of the cost (the simulator renders thousands).
-        bank = _scaled_noise(h, w, float(scene.noise))
-        oy, ox = _noise_offset(scene.seed)
-        img = cv2.add(img, bank[oy:oy + h, ox:ox + w], dtype=cv2.CV_8U)
-    else:
-        img = cv2.convertScaleAbs(img)     # round and saturate; every level is >= 0
-    if scene.jpeg_quality is not None:
-        _, buf = cv2.imencode(".jpg", img, [cv2.IMWRITE_JPEG_QUALITY, int(scene.jpeg_quality)])
-        img = cv2.imdecode(buf, cv2.IMREAD_COLOR)
-
-    if cam.upside_down:
-        img = cv2.flip(img, -1)
+    offset = _noise_offset(scene.seed) if scene.noise > 0 else None
     if not truth:
-        return Render(img, (), cam)
+        return Render(_effects(color, scene, cam, offset), (), cam)
+    effects = _helper().submit(_effects, color, scene, cam, offset)   # while the truth is measured
     code_img = code
     if cam.upside_down:
         code_img = code_img[::-1, ::-1]
         windows = [(w - x1, h - y1, w - x0, h - y0) for x0, y0, x1, y1 in windows]
     truths = tuple(_truth(i, obj, code_img, windows[i], scene, cam)
                    for i, obj in enumerate(scene.objects))
-    return Render(np.ascontiguousarray(img), truths, cam)
+    return Render(np.ascontiguousarray(effects.result()), truths, cam)
+
+
+def _effects(color: np.ndarray, scene: Scene, cam: Camera, offset: tuple[int, int] | None) -> np.ndarray:
+    """The camera's own effects on a view: blur, sensor noise (the bank's window at `offset`),
+    rounding to 8 bits, JPEG, and the mount's 180-degree turn."""
+    h, w = cam.height, cam.width
+    img = color
+    if scene.blur > 0:
+        img = cv2.GaussianBlur(img, (0, 0), scene.blur)
+    if offset is not None:
+        # A random window of a fixed bank of Gaussian noise: the same statistics as fresh
+        # noise per frame, at a fraction of the cost (the simulator renders thousands).
+        bank = _scaled_noise(h, w, float(scene.noise))
+        oy, ox = offset
+        img = cv2.add(img, bank[oy:oy + h, ox:ox + w], dtype=cv2.CV_8U)
+    else:
+        img = cv2.convertScaleAbs(img)     # round and saturate; every level is >= 0
+    if scene.jpeg_quality is not None:
+        _, buf = cv2.imencode(".jpg", img, [cv2.IMWRITE_JPEG_QUALITY, int(scene.jpeg_quality)])
+        img = cv2.imdecode(buf, cv2.IMREAD_COLOR)
+    if cam.upside_down:
+        img = cv2.flip(img, -1)
+    return img
+
+
+_HELPER: list[ThreadPoolExecutor | None] = [None]
+
+
+def _helper() -> ThreadPoolExecutor:
+    """One helper thread per process for the renderer's big OpenCV calls (they release the GIL),
+    so they run while this thread does the many small steps of the objects; started on first
+    use and again in a forked child (a fork copies no threads)."""
+    if _HELPER[0] is None:
+        _HELPER[0] = ThreadPoolExecutor(1, thread_name_prefix="colorlab-render")
+    return _HELPER[0]
+
+
+os.register_at_fork(after_in_child=lambda: _HELPER.__setitem__(0, None))
 
 
 _last_view: list = [None]
@@ -783,6 +808,7 @@ def _view(scene: Scene, cam: Camera) -> tuple[np.ndarray, np.ndarray, list]:
     filled polygon. Rays are traced only where an object or a shadow can be: inside the window
     its bounding box projects to, a rectangle of each ray component's plane. Objects are traced
     exactly against every surface, so their masks are exact, and measured with moments.
+    The floor's lookup runs on the helper thread while the objects are traced here.
     """
     h, w = cam.height, cam.width
     cc = _camera_cache(cam)
@@ -823,37 +849,33 @@ def _view(scene: Scene, cam: Camera) -> tuple[np.ndarray, np.ndarray, list]:
     top = h if reach_poly is None else max(0, int(math.floor(min(p[1] for p in reach_poly))) - 1)
     color = np.empty((h, w, 3), np.float32)
     color[:top] = 0
-    # The texel of each pixel, as integer maps: numpy's cast truncates toward zero, and the low
-    # 8 bits of an int16 are its value mod 256 (TEX), negative or past int16 alike. Coordinates
-    # inside the tile keep remap on its fast path: its BORDER_WRAP costs 2.5 times as much.
-    maps = np.zeros((0, w, 2), np.int16)
+    floor: Future | None = None
     if top < h:
-        maps = cv2.transform(cc["floor_xy"][top:], to_tex).astype(np.int16)
-        np.bitwise_and(maps, TEX - 1, out=maps)
-        out = cv2.remap(lit_tex, maps, None, cv2.INTER_NEAREST, dst=color[top:],
-                        borderMode=cv2.BORDER_WRAP)
-        if out is not None and out.ctypes.data != color[top:].ctypes.data:
-            color[top:] = out             # an OpenCV that would not write in place
+        floor = _helper().submit(_floor, color[top:], cc["floor_xy"][top:], to_tex, lit_tex)
+    # Until the floor is done nothing below writes `color`: walls, shadows and objects are worked
+    # out here meanwhile and drawn at the end, in that order.
 
     # walls: in wall k's sector of view, where its plane is nearer than the floor's; the
     # skirting board is the part of that below its top line
     wall = np.array(scene.wall_bgr, np.float32) / 255
     nl = np.clip(np.array([(ncx, ncy, 0.0) for ncx, ncy, *_ in walls], np.float32) @ ldir, 0, None)
+    wall_draws = []
     for n, k in enumerate(light.ambient + light.sun * (0.35 + 0.5 * nl)):
         sec_a, sec_b, below, skirt = lines[4 * n: 4 * n + 4]
         poly = _region([sec_a, sec_b, [-v for v in below]], w, h, keep=2)
         if poly is None:
             continue
-        _draw(color, poly, tuple(float(v) for v in (wall * k) * gain))
+        wall_draws.append((poly, tuple(float(v) for v in (wall * k) * gain)))
         poly = _cut(poly, skirt, True)
         if poly is not None:
-            _draw(color, poly, tuple(float(v) for v in ((wall * np.float32(0.45)) * k) * gain))
+            wall_draws.append((poly, tuple(float(v) for v in ((wall * np.float32(0.45)) * k) * gain)))
 
     objs = [_to_camera(o, scene, cam) for o in scene.objects]
 
     # shadows on the floor: floor points whose ray toward the light passes an object, tested
-    # only around the object's centre projected down the light; a shadow's pixels take the
+    # only in the window of the floor rectangle its shadow lies in; a shadow's pixels take the
     # shaded tile, looked up through the same maps as the lit one
+    shadows = []                                      # (mask, window) of each shadow
     if light.shadows and objs and ldir[2] > 0 and top < h:
         floor_poly = _region(floor_lines, w, h)
         floor_mask = np.zeros((h, w), np.uint8)       # 1 where the floor is seen: a bool view
@@ -890,8 +912,8 @@ def _view(scene: Scene, cam: Camera) -> tuple[np.ndarray, np.ndarray, list]:
             fxc, fyc = cc["fx"][y0:y1, x0:x1], cc["fy"][y0:y1, x0:x1]
             on = floor_seen[y0:y1, x0:x1]
             if win == (0, 0, w, h):
-                # the square reaches behind the lens: keep to the floor points inside it (the
-                # shadow lies within it: its reach bounds the bounding sphere's shadow)
+                # the rectangle reaches behind the lens: keep to the floor points inside it
+                # (the shadow lies within it)
                 on = on & (fxc >= fx0) & (fxc <= fx1) & (fyc >= fy0) & (fyc <= fy1)
                 bx, by, bw, bh = cv2.boundingRect(on.view(np.uint8))
                 if bw == 0:
@@ -902,11 +924,9 @@ def _view(scene: Scene, cam: Camera) -> tuple[np.ndarray, np.ndarray, list]:
             on = on & _SHADOWED[obj.shape](obj, (fxc, fyc, z_floor), towards)
             if not on.any():
                 continue
-            shade = cv2.remap(shade_tex, maps[y0 - top:y1 - top, x0:x1], None, cv2.INTER_NEAREST,
-                              borderMode=cv2.BORDER_WRAP)
-            cv2.copyTo(shade, on.view(np.uint8), color[y0:y1, x0:x1])
+            shadows.append((on.view(np.uint8), (x0, y0, x1, y1)))
 
-    # objects: traced exactly, each within the window its bounding cube projects to
+    # objects: traced exactly, each within the window its box (_corners) projects to
     code = np.zeros((h, w), np.int16)
     t_obj = np.empty((h, w), np.float32)      # read only where code says an object is
     windows = []
@@ -949,6 +969,7 @@ def _view(scene: Scene, cam: Camera) -> tuple[np.ndarray, np.ndarray, list]:
         traced.append((i, rays, normals))
 
     # shading, where each object is seen once all are traced (a later one may cover an earlier)
+    shaded = []
     for i, rays, normals in traced:
         obj = objs[i]
         x0, y0, x1, y1 = windows[i]
@@ -967,9 +988,35 @@ def _view(scene: Scene, cam: Camera) -> tuple[np.ndarray, np.ndarray, list]:
                 spec = light.specular * light.sun * _power(rv, obj.shininess) * (nl > 0)
         albedo = _albedo(obj.color)
         bgr = cv2.merge([(albedo[ch] * lum + spec) * gain[ch] for ch in range(3)])
-        cv2.copyTo(bgr, mine, color[y0:y1, x0:x1])
+        shaded.append((bgr, mine, windows[i]))
 
+    # drawing, once the floor is down: walls over it, then shadows (the shaded tile through the
+    # floor's texel maps) and objects
+    maps = floor.result() if floor is not None else None
+    for poly, bgr in wall_draws:
+        _draw(color, poly, bgr)
+    for on, (x0, y0, x1, y1) in shadows:
+        shade = cv2.remap(shade_tex, maps[y0 - top:y1 - top, x0:x1], None, cv2.INTER_NEAREST,
+                          borderMode=cv2.BORDER_WRAP)
+        cv2.copyTo(shade, on, color[y0:y1, x0:x1])
+    for bgr, mine, (x0, y0, x1, y1) in shaded:
+        cv2.copyTo(bgr, mine, color[y0:y1, x0:x1])
     return color, code, windows
+
+
+def _floor(dst: np.ndarray, floor_xy: np.ndarray, to_tex: np.ndarray, tile: np.ndarray) -> np.ndarray:
+    """Look the floor up into `dst` (rows of the image), nearest texel of the repeating tile;
+    returns the texel maps (the shadows use them too).
+
+    The maps are int16: numpy's cast truncates toward zero, and the low 8 bits of an int16 are
+    its value mod 256 (TEX), negative or past int16 alike. Coordinates inside the tile keep
+    remap on its fast path: its BORDER_WRAP costs 2.5 times as much."""
+    maps = cv2.transform(floor_xy, to_tex).astype(np.int16)
+    np.bitwise_and(maps, TEX - 1, out=maps)
+    out = cv2.remap(tile, maps, None, cv2.INTER_NEAREST, dst=dst, borderMode=cv2.BORDER_WRAP)
+    if out is not None and out.ctypes.data != dst.ctypes.data:
+        dst[...] = out                    # an OpenCV that would not write in place
+    return maps
 
 
 def _truth(i: int, obj: Obj, code_img: np.ndarray, win: tuple[int, int, int, int], scene: Scene,

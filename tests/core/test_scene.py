@@ -1,5 +1,8 @@
 import json
 import math
+import os
+import time
+import warnings
 from dataclasses import replace
 from pathlib import Path
 
@@ -186,3 +189,27 @@ def test_a_view_is_kept_only_while_everything_it_depends_on_is_the_same():
     before = render(s).image
     paint_list[:] = [200, 40, 40]
     assert np.abs(render(s).image.astype(int) - before).max() > 100
+
+
+def test_a_forked_child_renders_with_its_own_helper_thread():
+    """The renderer hands its big OpenCV calls to a helper thread. fork copies no threads: a
+    child rendering a new view must start its own helper, not wait forever on the parent's."""
+    assert render(ball_scene("red", 1.0, 0.0)).target.area > 0       # the parent's helper runs
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", DeprecationWarning)       # 3.12: fork of a threaded process
+        pid = os.fork()
+    if pid == 0:
+        try:
+            os._exit(0 if render(ball_scene("red", 1.0, 7.0, seed=3)).target.area > 0 else 3)
+        except BaseException:
+            os._exit(4)
+    status, end = None, time.monotonic() + 60
+    while status is None and time.monotonic() < end:
+        done, st = os.waitpid(pid, os.WNOHANG)
+        status = st if done else None
+        time.sleep(0.02)
+    if status is None:
+        os.kill(pid, 9)
+        os.waitpid(pid, 0)
+        pytest.fail("the forked child's render hung for 60 s")
+    assert os.waitstatus_to_exitcode(status) == 0
