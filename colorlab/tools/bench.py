@@ -99,9 +99,9 @@ def sample_frames() -> list[np.ndarray]:
 def render_fps(size: tuple[int, int], n: int = 10, moving: bool = True) -> float:
     """Frames per second of colorlab.world.scene for a ball and three clutter objects.
 
-    moving: the camera turns a little every frame, as a robot turning to a ball does, so every
-    frame is a new view. Otherwise only the seed changes (a robot at rest): the renderer keeps
-    the view and adds new sensor noise.
+    Timed after ten frames of warm-up. moving: the camera turns a little every frame, as a
+    robot turning to a ball does, so every frame is a new view. Otherwise only the seed changes
+    (a robot at rest): the renderer keeps the view and adds new sensor noise.
     """
     from ..world.scene import Camera, Obj, ball_scene, place, render
 
@@ -110,7 +110,10 @@ def render_fps(size: tuple[int, int], n: int = 10, moving: bool = True) -> float
         Obj("cylinder", "green", *place(0.9, -20), 0.04, role="clutter"),
         Obj("cone", "yellow", *place(1.3, 22), 0.06, role="clutter"))
     cam = Camera(size[1], size[0])
-    render(scene, cam)
+    # warm-up: a process's first frames are slower (caches, the heap growing), a simulation's
+    # thousands are not; other views and seeds than the timed ones
+    for i in range(10):
+        render(replace(scene, seed=1000 + i, cam_yaw_deg=-0.1 * (i + 1) if moving else 0.0), cam)
     times = []
     for i in range(n):
         s = replace(scene, seed=i, cam_yaw_deg=0.1 * (i + 1) if moving else 0.0)
