@@ -75,6 +75,18 @@ def test_sweep_table():
     assert "stop_area" in format_rows(rows)
 
 
+def test_a_sweep_in_threads_gives_the_rows_of_one_run_at_a_time():
+    """Runs at once share the renderer's caches (looked up by key) and its helper thread:
+    every row, in the grid's order, must be what the run alone gives."""
+    grid = {"angular_gain": [0.002, 0.004, 0.008, 0.012], "linear_speed": [0.05, 0.1]}
+    kw = dict(duration_s=3.0, stop_when_settled=False, render_scale=0.25)
+    one = sweep(Scenario(distance_m=1.2, bearing_deg=15.0), grid, jobs=1, **kw)
+    assert sweep(Scenario(distance_m=1.2, bearing_deg=15.0), grid, jobs=3, **kw) == one
+    assert len({r["final_distance_m"] for r in one}) > 4      # the runs do differ from each other
+    with pytest.raises(ValueError, match="jobs=0"):
+        sweep(Scenario(), grid, jobs=0)
+
+
 def test_watchdog_and_truncation():
     w = FrameWatchdog(0.5, start=0.0)
     assert not w.expired(0.5) and w.expired(0.51)

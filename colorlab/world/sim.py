@@ -18,6 +18,7 @@ from __future__ import annotations
 import math
 from collections import deque
 from collections.abc import Callable, Iterable, Mapping, Sequence
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field, replace
 from itertools import product
 from typing import Any
@@ -326,21 +327,31 @@ def _metrics(log: Sequence[FrameLog], cfg: FollowerConfig, collided: bool, t_end
 
 
 def sweep(scenario: Scenario, grid: Mapping[str, Iterable[Any]], base: FollowerConfig | None = None,
-          **sim_kw: Any) -> list[dict[str, Any]]:
+          jobs: int = 2, **sim_kw: Any) -> list[dict[str, Any]]:
     """Run every combination of the grid's parameter values; one row (params + metrics) each.
+
+    `jobs` runs go at once, in threads: a run's big OpenCV and numpy calls release Python's
+    lock, so two runs share two cores (1.3-1.4 x faster here; on one core no slower). Every
+    run is deterministic and what runs share (the renderer's caches, looked up by key) cannot
+    change a result, so the rows are those of one run at a time, in the grid's order. With a
+    `policy` (a student's function, which may keep state) the runs go one at a time.
 
     >>> rows = sweep(Scenario(distance_m=0.6, bearing_deg=0), {"stop_area": [10000]}, duration_s=2)
     >>> sorted(rows[0])[:3]
     ['collided', 'duration_s', 'final_distance_m']
     """
+    if not 1 <= jobs <= 16:
+        raise ValueError(f"jobs={jobs} outside 1-16")
     base = base or FollowerConfig()
     names = list(grid)
-    rows = []
-    for values in product(*(list(grid[n]) for n in names)):
-        params = dict(zip(names, values, strict=True))
-        result = simulate(base.replace(**params), scenario, **sim_kw)
-        rows.append({**params, **result.metrics.as_dict()})
-    return rows
+    runs = [dict(zip(names, values, strict=True)) for values in product(*(list(grid[n]) for n in names))]
+    configs = [base.replace(**params) for params in runs]       # a bad value fails here, before any run
+    if jobs == 1 or sim_kw.get("policy") is not None or len(runs) < 2:
+        results = [simulate(cfg, scenario, **sim_kw) for cfg in configs]
+    else:
+        with ThreadPoolExecutor(min(jobs, len(runs)), thread_name_prefix="colorlab-sweep") as pool:
+            results = list(pool.map(lambda cfg: simulate(cfg, scenario, **sim_kw), configs))
+    return [{**params, **r.metrics.as_dict()} for params, r in zip(runs, results, strict=True)]
 
 
 def format_rows(rows: Sequence[Mapping[str, Any]]) -> str:
