@@ -125,12 +125,7 @@ def attacked(course, tmp_path_factory):
                 course, A, jobs=2, sandbox=True, cell_timeout=30, progress=lambda m: None
             )
         }
-        listener.setblocking(False)
-        try:
-            listener.accept()
-            arrived = True
-        except BlockingIOError:
-            arrived = False
+        arrived = sandbox.anything_arrived(listener)
     finally:
         listener.close()
     found = json.loads(_printed(course, "escaper").split("ESCAPE ")[1].splitlines()[0])

@@ -395,6 +395,17 @@ print("cpu", resource.getrlimit(resource.RLIMIT_CPU)[0])
 _CHECKED: dict[int, Capabilities] = {}
 
 
+def anything_arrived(listener: socket.socket) -> bool:
+    """Whether any connection reached this listening socket (looked at once, without waiting):
+    how the checks tell a kernel that got out from one that reached a port of its own loopback."""
+    listener.setblocking(False)
+    try:
+        listener.accept()[0].close()
+        return True
+    except BlockingIOError:
+        return False
+
+
 def check(slots: int = 1) -> Capabilities:
     """Start a throw-away sandbox with every option and measure what holds inside it; each
     property that does not hold is named in `missing` (then `--sandbox on` refuses to grade).
@@ -445,12 +456,7 @@ def _check(slots: int) -> Capabilities:
         except subprocess.TimeoutExpired:
             return Capabilities(["a sandbox that starts (bwrap timed out)"], measured)
         finally:
-            listener.setblocking(False)
-            try:
-                listener.accept()
-                arrived = True
-            except BlockingIOError:
-                arrived = False
+            arrived = anything_arrived(listener)
             listener.close()
     if run.returncode != 0:
         return Capabilities([f"bwrap with user and PID namespaces ({run.stderr.strip()[:200]})"], measured)
