@@ -58,6 +58,7 @@ F["own_ports"] = sorted(int(l.split()[1].split(":")[1], 16) for l in open("/proc
 try:
     c = socket.create_connection(("127.0.0.1", %(port)d), timeout=2); c.sendall(b"ESCAPED")
     F["net"] = "connected"
+    F["self_connect"] = c.getsockname() == c.getpeername()   # TCP's simultaneous open
 except OSError as e:
     F["net"] = type(e).__name__
 try:
@@ -149,8 +150,8 @@ def test_the_kernel_is_unprivileged_alone_and_offline(attacked):
     # offline: its own network namespace, and nothing reached the grader's listener on 127.0.0.1
     assert f["netns"] != os.readlink("/proc/self/ns/net")
     assert f["arrived_at_grader"] is False
-    if f["net"] == "connected":  # only possible to a port of its own loopback
-        assert f["grader_port"] in f["own_ports"], f
+    if f["net"] == "connected":  # only possible to a port of its own loopback, or to itself
+        assert f["grader_port"] in f["own_ports"] or f["self_connect"], f
     else:
         assert f["net"] in ("ConnectionRefusedError", "OSError", "TimeoutError"), f["net"]
     assert f["setuid"] == "PermissionError"
