@@ -368,7 +368,6 @@ class Capabilities:
 _PROBE = r"""
 import os, resource, socket
 st = dict(l.split(":\t", 1) for l in open("/proc/self/status").read().splitlines() if ":\t" in l)
-net = sorted(os.listdir("/sys/class/net")) if os.path.isdir("/sys/class/net") else []
 try:  # the checker's own listener on 127.0.0.1 (nothing leaves the machine even if it failed)
     socket.create_connection(("127.0.0.1", GRADER_PORT), timeout=2).sendall(b"x"); reach = "yes"
 except OSError:
@@ -382,7 +381,7 @@ print("uid", os.getuid()); print("pid", os.getpid())
 print("capeff", st["CapEff"].strip()); print("capbnd", st["CapBnd"].strip())
 print("procs", len([p for p in os.listdir("/proc") if p.isdigit()]))
 print("env", ",".join(sorted(os.environ)))
-print("network", reach)
+print("connect", reach)
 print("netns", os.readlink("/proc/self/ns/net"))
 print("root_writable", writable("/colorlab-probe"))
 print("scratch_writable", writable("/home/student/probe"))
@@ -461,8 +460,10 @@ def _check(slots: int) -> Capabilities:
     if run.returncode != 0:
         return Capabilities([f"bwrap with user and PID namespaces ({run.stderr.strip()[:200]})"], measured)
     measured = dict(line.split(" ", 1) for line in run.stdout.splitlines() if " " in line)
-    if arrived or measured.get("netns") == os.readlink("/proc/self/ns/net"):
-        measured["network"] = "yes"
+    # The probe's own connect proves nothing either way (its loopback is its own, and a socket
+    # can connect to itself): what decides is whether the checker's listener heard from it.
+    same_netns = measured.get("netns") == os.readlink("/proc/self/ns/net")
+    measured["network"] = "yes" if arrived or same_netns else "no"
     expect = {
         "uid": (lambda v: v == str(uid), "an unprivileged uid"),
         "pid": (lambda v: v == "1", "its own PID namespace"),
