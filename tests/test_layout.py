@@ -16,7 +16,7 @@ LIB = ROOT / "colorlab"
 
 # The lecture's steps, in the order the data flows, plus the private input checks and allocator tuning.
 PIPELINE = {"__init__", "_compat", "_memory", "_validate", "color", "blobs", "control", "config", "follower",
-            "overlay", "rosimg", "calibrate", "safety"}
+            "overlay", "rosimg", "calibrate", "safety", "policy"}
 # Each layer may import the layers before it and itself, never a later one.
 LAYERS = ["pipeline", "world", "classroom", "tools"]
 

@@ -12,7 +12,8 @@ import cv2
 from ..config import CAMERA_TOPIC, FLIPS, FollowerConfig
 
 __all__ = [
-    "build_parser", "cmd_bench", "cmd_detect", "cmd_evaluate", "cmd_grade", "cmd_bundle", "cmd_preflight",
+    "build_parser", "cmd_bench", "cmd_detect", "cmd_evaluate", "cmd_follower", "cmd_grade", "cmd_bundle",
+    "cmd_preflight",
     "cmd_replay", "cmd_sim", "config_from_args", "main",
 ]
 
@@ -237,6 +238,16 @@ def cmd_bundle(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_follower(args: argparse.Namespace) -> int:
+    """`colorlab follower export`: a student's answer cells as a module the robot's node runs."""
+    from .export import export
+
+    done = export(args.submission, args.out, student=args.student, assignment=args.assignment)
+    print(f"wrote {done.path}: {done.student}, {done.assignment}, cells {', '.join(done.grade_ids)}, "
+          f"source sha256 {done.source_sha256[:12]}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="colorlab", description=__doc__)
     sub = parser.add_subparsers(dest="command", required=True)
@@ -308,6 +319,16 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--sandbox", choices=["auto", "on", "off"], default="auto",
                    help="run student code under bubblewrap (auto: when bwrap works)")
     p.set_defaults(func=cmd_grade)
+
+    p = sub.add_parser("follower", help="a student's own follower for the robot: "
+                                        "export SUBMISSION -o team.py")
+    p.add_argument("action", choices=["export"])
+    p.add_argument("submission", help="the notebook (ex5 or ex6), or its folder (nbgrader's "
+                                      "submitted/<student>/<assignment>/ or your own)")
+    p.add_argument("-o", "--out", default="team.py", help="module to write (default team.py)")
+    p.add_argument("--student", help="name in the header (default: from nbgrader's folders, else you)")
+    p.add_argument("--assignment", help="assignment in the header (default: the notebook's folder)")
+    p.set_defaults(func=cmd_follower)
 
     p = sub.add_parser("bundle", help="the student bundle: lessons, released assignments, the library; "
                                       "no masters, no grader")

@@ -1,0 +1,262 @@
+"""A student's `decide(frame_bgr, color)` driving the robot, inside the node's safety.
+
+    team.py --load_policy--> decide --SafePolicy.step--> Verdict(command, problem)
+
+What a decide returns is checked like the kit's own commands: two finite numbers, clamped to the
+Burger's limits (0.22 m/s, 2.84 rad/s); anything else (NaN, infinity, a string, a wrong length)
+gives a stop. An exception gives a stop and a counted log line (throttled). A frame that takes
+longer than the budget gives a stop and a warning; `max_over` frames over it in a row stop the
+policy for good (PolicyStopped, with the reason). Before driving, `startup_check` runs decide on
+sample frames and refuses a policy that raises or returns something other than two numbers.
+No ROS here: the node, the simulator and the class challenge all use these same rules.
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import math
+import sys
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import cv2
+import numpy as np
+
+from .control import MAX_ANGULAR_Z, MAX_LINEAR_X, STOP, Command
+
+__all__ = [
+    "BUDGET_S", "MAX_OVER", "PolicyError", "PolicyStopped", "SafePolicy", "Verdict", "check_output",
+    "load_policy", "sample_frames", "startup_check",
+]
+
+BUDGET_S = 0.2
+"""Per-frame time budget of a student's decide, s: the lecture's node decides in a few ms; a
+camera frame comes every 33 ms, and 0.2 s of delay is about what the Wi-Fi link adds already."""
+MAX_OVER = 5
+"""This many frames in a row over the budget, and the policy is stopped for good."""
+THROTTLE_S = 2.0
+"""At most one log line per kind of problem in this many seconds (each line carries the count)."""
+
+Decide = Callable[[np.ndarray, str], Any]
+
+
+class PolicyError(Exception):
+    """The policy cannot drive (not loadable, no decide, failed the start-up check): why."""
+
+
+class PolicyStopped(Exception):
+    """The policy was stopped while running (persistently over its time budget): why."""
+
+
+@dataclass(frozen=True)
+class Verdict:
+    """What one frame gave: the command to publish and, when it is not what decide returned, why."""
+
+    command: Command
+    problem: str | None = None
+    """None, 'clamped', 'not a number', 'error' or 'over budget'."""
+    detail: str = ""
+    seconds: float = 0.0
+    """How long decide took on this frame."""
+
+
+def _number(v: Any) -> float | None:
+    """float(v) for a real int/float (NumPy's too, never bool or str), else None."""
+    if isinstance(v, (bool, np.bool_)) or not isinstance(v, (int, float, np.integer, np.floating)):
+        return None
+    return float(v)
+
+
+def check_output(out: Any) -> tuple[Command, str | None, str]:
+    """(command, problem, detail) for what decide returned: a Command, or two numbers
+    (linear_x, angular_z) in a tuple, list or array. NaN/inf/other -> STOP; out of limits -> clamped.
+
+    >>> check_output((0.5, -1.0))
+    (Command(linear_x=0.22, angular_z=-1.0), 'clamped', 'linear_x 0.5 beyond 0.22 m/s')
+    >>> check_output(("fast", 0))[1:]
+    ('not a number', "expected two numbers (linear_x, angular_z), got ('fast', 0)")
+    """
+    if isinstance(out, Command):
+        return out, None, ""
+    items: Sequence[Any] | None = None
+    if isinstance(out, (tuple, list)):
+        items = out
+    elif isinstance(out, np.ndarray) and out.ndim == 1:
+        items = list(out)
+    values = [_number(v) for v in items] if items is not None and len(items) == 2 else None
+    if values is None or None in values:
+        return STOP, "not a number", f"expected two numbers (linear_x, angular_z), got {_short(out)}"
+    lin, ang = values
+    if not (math.isfinite(lin) and math.isfinite(ang)):   # type: ignore[arg-type]
+        return STOP, "not a number", f"linear_x={lin}, angular_z={ang}: not finite"
+    beyond = [f"linear_x {lin:g} beyond {MAX_LINEAR_X} m/s" if abs(lin) > MAX_LINEAR_X else "",  # type: ignore[arg-type]
+              f"angular_z {ang:g} beyond {MAX_ANGULAR_Z} rad/s" if abs(ang) > MAX_ANGULAR_Z else ""]  # type: ignore[arg-type]
+    cmd = Command(lin, ang)   # type: ignore[arg-type]   (Command clamps)
+    detail = ", ".join(b for b in beyond if b)
+    return cmd, ("clamped" if detail else None), detail
+
+
+def _short(v: Any, n: int = 60) -> str:
+    try:
+        text = repr(v)
+    except Exception:  # noqa: BLE001 - a student's __repr__ may raise too
+        text = f"<{type(v).__name__}>"
+    return text if len(text) <= n else text[: n - 3] + "..."
+
+
+def load_policy(path: str | Path) -> Decide:
+    """Import the module at `path` (e.g. team.py) and return its `decide`; PolicyError says why not.
+
+    The module runs as it is imported, with the importer's rights: on a robot, the robot user's.
+    """
+    p = Path(path)
+    if not p.is_file():
+        raise PolicyError(f"policy {p}: no such file")
+    name = f"colorlab_policy_{abs(hash(str(p.resolve())))}"
+    spec = importlib.util.spec_from_file_location(name, p)
+    if spec is None or spec.loader is None:
+        raise PolicyError(f"policy {p}: not a Python module")
+    module = importlib.util.module_from_spec(spec)
+    try:
+        sys.modules[name] = module
+        spec.loader.exec_module(module)
+    except BaseException as exc:  # noqa: BLE001 - SystemExit and KeyboardInterrupt in student code too
+        sys.modules.pop(name, None)
+        if isinstance(exc, KeyboardInterrupt):
+            raise
+        raise PolicyError(f"policy {p}: importing it failed: {type(exc).__name__}: {exc}") from exc
+    decide = getattr(module, "decide", None)
+    if not callable(decide):
+        raise PolicyError(f"policy {p}: defines no function decide(frame_bgr, color)")
+    return decide
+
+
+def sample_frames(color: str = "red", size: tuple[int, int] = (640, 480)) -> list[tuple[str, np.ndarray]]:
+    """The start-up check's frames, as the upside-down camera sends them (BGR): a ball of `color`
+    to the left, to the right, close, a ball of another color, and an empty floor. Drawn here, so a
+    robot needs no image files; the same on every run."""
+    from .color import PRESETS
+
+    rng = np.random.default_rng(24)
+    w, h = size
+    floor = np.full((h, w, 3), (120, 130, 140), np.uint8)
+    floor = cv2.add(floor, rng.integers(0, 12, floor.shape, dtype=np.uint8))
+    r = (PRESETS.get(color) or PRESETS["red"])[0]
+    hsv = np.uint8([[[(r.lower[0] + r.upper[0]) // 2, 220, 220]]])
+    bgr = tuple(int(c) for c in cv2.cvtColor(hsv, cv2.COLOR_HSV2BGR)[0, 0])
+    other = (255, 80, 0) if color != "blue" else (0, 200, 0)
+
+    def ball(x: int, radius: int, c: tuple[int, ...]) -> np.ndarray:
+        f = floor.copy()
+        cv2.circle(f, (x, h // 2), radius, c, -1, cv2.LINE_AA)
+        return f
+
+    # the camera is upside down: a ball on the robot's left is on the image's right
+    return [("ball on the left", ball(w * 3 // 4, h // 12, bgr)),
+            ("ball on the right", ball(w // 4, h // 12, bgr)),
+            ("ball close by", ball(w // 2, h // 4, bgr)),
+            ("ball of another color", ball(w // 2, h // 10, other)),
+            ("empty floor", floor)]
+
+
+def startup_check(decide: Decide, color: str, frames: Sequence[tuple[str, np.ndarray]] | None = None,
+                  budget_s: float | None = None) -> list[tuple[str, Command, float]]:
+    """Run decide on each frame (default: sample_frames(color)); (name, command, seconds) each.
+
+    PolicyError with the reason when it raises, or returns anything but two finite numbers
+    (a Command too). Commands beyond the limits pass here: they are clamped while driving.
+    With `budget_s`, a frame that takes longer than five budgets is refused as well.
+    """
+    out = []
+    for name, frame in frames if frames is not None else sample_frames(color):
+        t0 = time.perf_counter()
+        try:
+            got = decide(frame.copy(), color)
+        except Exception as exc:  # noqa: BLE001
+            raise PolicyError(f"decide raised on the sample frame '{name}': "
+                              f"{type(exc).__name__}: {exc}") from exc
+        dt = time.perf_counter() - t0
+        cmd, problem, detail = check_output(got)
+        if problem == "not a number":
+            raise PolicyError(f"decide returned {_short(got)} on the sample frame '{name}': {detail}")
+        if budget_s is not None and dt > 5 * budget_s:
+            raise PolicyError(f"decide took {dt:.2f} s on the sample frame '{name}' "
+                              f"(the budget is {budget_s:.2f} s a frame)")
+        out.append((name, cmd, dt))
+    return out
+
+
+@dataclass
+class SafePolicy:
+    """A decide behind the node's safety: one frame in, a Verdict out (see the module's notes).
+
+    `log(level, text)` receives the throttled log lines ('error' or 'warn'); `clock` is
+    time.perf_counter unless a test passes its own.
+    """
+
+    decide: Decide
+    color: str
+    budget_s: float = BUDGET_S
+    max_over: int = MAX_OVER
+    log: Callable[[str, str], None] = lambda level, text: None
+    clock: Callable[[], float] = time.perf_counter
+    counts: dict[str, int] = field(default_factory=lambda: {
+        "frames": 0, "errors": 0, "not_numbers": 0, "clamped": 0, "over_budget": 0})
+    over_in_a_row: int = 0
+    stopped: str | None = None
+    """Why the policy was stopped for good (then every step raises PolicyStopped)."""
+    _last_log: dict[str, float] = field(default_factory=dict)
+
+    def _say(self, kind: str, level: str, text: str) -> None:
+        now = self.clock()
+        last = self._last_log.get(kind)
+        if last is None or now - last >= THROTTLE_S:
+            self._last_log[kind] = now
+            self.log(level, text)
+
+    def step(self, frame_bgr: np.ndarray) -> Verdict:
+        """Call decide on one frame; never raises except PolicyStopped."""
+        if self.stopped:
+            raise PolicyStopped(self.stopped)
+        self.counts["frames"] += 1
+        t0 = self.clock()
+        try:
+            out = self.decide(frame_bgr, self.color)
+        except Exception as exc:  # noqa: BLE001 - a student's bug is a stop, never a dead node
+            dt = self.clock() - t0
+            self.counts["errors"] += 1
+            detail = f"{type(exc).__name__}: {exc}"
+            self._say("error", "error", f"decide raised (error #{self.counts['errors']}), "
+                                        f"stopping: {detail}")
+            self._timing(dt)
+            return Verdict(STOP, "error", detail, dt)
+        dt = self.clock() - t0
+        cmd, problem, detail = check_output(out)
+        if self._timing(dt):
+            return Verdict(STOP, "over budget", f"{dt:.3f} s > {self.budget_s:.3f} s", dt)
+        if problem == "not a number":
+            self.counts["not_numbers"] += 1
+            self._say("nan", "error", f"decide returned no usable command "
+                                      f"(#{self.counts['not_numbers']}), stopping: {detail}")
+        elif problem == "clamped":
+            self.counts["clamped"] += 1
+            self._say("clamped", "warn", f"decide's command clamped (#{self.counts['clamped']}): {detail}")
+        return Verdict(cmd, problem, detail, dt)
+
+    def _timing(self, dt: float) -> bool:
+        """Count a frame's time; True when it was over budget. Stops the policy when persistent."""
+        if dt <= self.budget_s:
+            self.over_in_a_row = 0
+            return False
+        self.counts["over_budget"] += 1
+        self.over_in_a_row += 1
+        self._say("slow", "warn", f"decide took {dt:.3f} s, over the budget of {self.budget_s:.3f} s "
+                                  f"(#{self.counts['over_budget']}): stopping for this frame")
+        if self.over_in_a_row >= self.max_over:
+            self.stopped = (f"decide was over its time budget ({self.budget_s:.3f} s) on "
+                            f"{self.over_in_a_row} frames in a row (last {dt:.3f} s): policy stopped")
+            self.log("error", self.stopped)
+        return True
