@@ -130,7 +130,7 @@ def test_class_round_trip(hub, tmp_path):
     import colorlab_grading as grading
 
     course = grading.Course(layout.course, layout.source)
-    scores = grading._scores(course, A)
+    scores = grading.course._scores(course, A)
     assert {s: scores[s] for s in (a, b, c)} == {a: (5.0, 5.0), b: (3.0, 5.0), c: (2.0, 5.0)}, summary
     hubharness.classhub.instructor(layout, "feedback", A)
 
@@ -161,7 +161,7 @@ def test_class_round_trip(hub, tmp_path):
             cwd=ROOT,
         )
         assert run.returncode == 0, run.stdout + run.stderr
-    one_machine = grading._scores(grading.course_at(single), A)
+    one_machine = grading.course._scores(grading.course_at(single), A)
     assert {s: one_machine[s] for s in (a, b, c)} == {s: scores[s] for s in (a, b, c)}
 
     # --- the idle culler runs as a hub service and reads the users' activity ---

@@ -1,0 +1,441 @@
+"""The course workflow: release, collect, autograde (sandboxed, in parallel jobs), feedback,
+export, each a thin wrapper over nbgrader where nbgrader is awkward for a real class."""
+
+from __future__ import annotations
+
+import contextlib
+import json
+import os
+import re
+import shutil
+import subprocess
+import sys
+import tempfile
+import threading
+import time
+import zipfile
+from concurrent.futures import ThreadPoolExecutor
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import nbformat
+
+__all__ = [
+    "autograde", "collect", "Collected", "COURSE", "Course", "course_at", "EXERCISES", "export",
+    "feedback", "hide_hidden_tests", "release", "ROOT", "sandbox_available", "StudentResult",
+    "summary",
+]
+
+COURSE = Path(__file__).resolve().parent.parent     # grading/, the course root this package lives in
+ROOT = COURSE.parent
+EXERCISES = ROOT / "exercises"
+_ID = re.compile(r"^[A-Za-z0-9_.-]{1,64}$")
+
+
+@dataclass
+class Course:
+    root: Path = COURSE
+    exercises: Path = EXERCISES
+
+    def env(self) -> dict[str, str]:
+        # nbgrader runs `alembic` by name: the environment's bin/ must be on PATH
+        path = os.pathsep.join([str(Path(sys.executable).parent), os.environ.get("PATH", "")])
+        return {**os.environ, "PATH": path, "COLORLAB_COURSE": str(self.root),
+                "COLORLAB_EXERCISES": str(self.exercises)}
+
+    def nbgrader(self, *args: str, timeout: float | None = None, env: dict | None = None
+                 ) -> subprocess.CompletedProcess:
+        cmd = [sys.executable, "-m", "nbgrader", *args]      # reads nbgrader_config.py in root
+        return subprocess.run(cmd, cwd=self.root, env=env or self.env(), capture_output=True,
+                              text=True, timeout=timeout)
+
+    def notebooks(self, assignment: str) -> list[str]:
+        src = self.exercises / assignment
+        if not src.is_dir():
+            known = ", ".join(sorted(p.name for p in self.exercises.iterdir() if p.is_dir()))
+            raise ValueError(f"unknown assignment {assignment!r}; known: {known}")
+        return sorted(p.stem for p in src.glob("*.ipynb"))
+
+
+def course_at(root: str | Path, exercises: str | Path = EXERCISES) -> Course:
+    """A course root elsewhere (tests, a second class): gets its own copy of the config."""
+    r = Path(root)
+    r.mkdir(parents=True, exist_ok=True)
+    if not (r / "nbgrader_config.py").exists():
+        shutil.copy(COURSE / "nbgrader_config.py", r / "nbgrader_config.py")
+    return Course(r, Path(exercises))
+
+
+# --- release ------------------------------------------------------------------------------------
+
+def release(course: Course, assignments: list[str]) -> list[Path]:
+    out = []
+    for a in assignments:
+        course.notebooks(a)
+        run = course.nbgrader("generate_assignment", a, "--force", timeout=600)
+        if run.returncode != 0:
+            raise RuntimeError(f"nbgrader generate_assignment {a} failed:\n{run.stdout}{run.stderr}")
+        out.append(course.root / "release" / a)
+    return out
+
+
+# --- collect ------------------------------------------------------------------------------------
+
+@dataclass
+class Collected:
+    students: list[str] = field(default_factory=list)
+    problems: dict[str, str] = field(default_factory=dict)
+
+
+def collect(course: Course, folder: str | Path, assignment: str) -> Collected:
+    """submitted/<id>/<assignment>/<notebook>.ipynb from <id>.ipynb or <id>.zip files."""
+    names = course.notebooks(assignment)
+    result = Collected()
+    for f in sorted(Path(folder).iterdir()):
+        sid = f.stem
+        if f.suffix not in (".ipynb", ".zip"):
+            continue
+        if not _ID.match(sid):
+            result.problems[f.name] = "file name is not a usable student id (letters, digits, _ . -)"
+            continue
+        files: dict[str, bytes] = {}
+        try:
+            if f.suffix == ".zip":
+                with zipfile.ZipFile(f) as z:
+                    for info in z.infolist():
+                        base = Path(info.filename).name             # no paths from inside zips
+                        if base.endswith(".ipynb") and Path(base).stem in names and info.file_size < 50e6:
+                            files[base] = z.read(info)
+            elif len(names) == 1:
+                files[f"{names[0]}.ipynb"] = f.read_bytes()
+            else:
+                files[f.name] = f.read_bytes()
+        except (zipfile.BadZipFile, OSError) as exc:
+            result.problems[sid] = f"unreadable upload: {exc}"
+            continue
+        if not files:
+            result.problems[sid] = f"no notebook named {', '.join(n + '.ipynb' for n in names)} inside"
+            continue
+        dest = course.root / "submitted" / sid / assignment
+        shutil.rmtree(dest, ignore_errors=True)
+        dest.mkdir(parents=True)
+        for base, data in files.items():
+            try:
+                nbformat.reads(data.decode("utf-8"), as_version=4)
+            except Exception as exc:              # malformed JSON, not a notebook, bad encoding
+                result.problems[sid] = f"{base} is not a readable notebook ({type(exc).__name__}); scored 0"
+                continue
+            (dest / base).write_bytes(data)
+        if not any(dest.iterdir()):
+            shutil.rmtree(dest.parent)
+            continue
+        result.students.append(sid)
+    (course.root / "submitted").mkdir(exist_ok=True)
+    problems = course.root / "submitted" / f".{assignment}-problems.json"
+    problems.write_text(json.dumps(result.problems, indent=1))
+    return result
+
+
+# --- the sandbox --------------------------------------------------------------------------------
+
+def sandbox_available() -> bool:
+    """True when every property of the sandbox holds here (see sandbox.check)."""
+    from . import sandbox
+    return sandbox.check().ok
+
+
+# --- autograde ----------------------------------------------------------------------------------
+
+@dataclass
+class StudentResult:
+    student: str
+    score: float | None
+    max_score: float
+    attention: list[str]
+
+
+def _locked_sources(nb_path: Path) -> dict[str, str]:
+    nb = nbformat.read(nb_path, as_version=4)
+    return {c.metadata["nbgrader"]["grade_id"]: c.source for c in nb.cells
+            if c.get("metadata", {}).get("nbgrader", {}).get("locked")}
+
+
+def _inspect(course: Course, assignment: str, student: str, notebooks: list[str]) -> list[str]:
+    """What a person should look at: restored cells, timeouts, crashes, truncated output."""
+    notes = []
+    for name in notebooks:
+        sub = course.root / "submitted" / student / assignment / f"{name}.ipynb"
+        auto = course.root / "autograded" / student / assignment / f"{name}.ipynb"
+        rel = course.root / "release" / assignment / f"{name}.ipynb"
+        if not sub.exists():
+            notes.append(f"{name}: not submitted (scored 0)")
+            continue
+        if rel.exists():
+            try:
+                mine = _locked_sources(sub)
+            except Exception:
+                mine = {}
+            for gid, src in _locked_sources(rel).items():
+                if gid not in mine:
+                    notes.append(f"{name}: cell {gid} was deleted or lost its metadata (restored)")
+                elif mine[gid] != src:
+                    notes.append(f"{name}: locked cell {gid} was edited (the original was graded)")
+        if not auto.exists():
+            continue
+        text = auto.read_text()
+        # time limits, dead kernels, strays and memory: the judge's own notes (judge.py)
+        if "Output truncated" in text:
+            notes.append(f"{name}: output was truncated")
+    return notes
+
+
+def _scores(course: Course, assignment: str) -> dict[str, tuple[float, float]]:
+    from nbgrader.api import Gradebook
+
+    with Gradebook(f"sqlite:///{course.root / 'gradebook.db'}") as gb:
+        out = {}
+        for sub in gb.assignment_submissions(assignment):
+            out[sub.student_id] = (sub.score, sub.max_score)
+        return out
+
+
+def autograde(course: Course, assignment: str, jobs: int = 2, sandbox: bool | None = None,
+              cell_timeout: int | None = None, progress=print) -> list[StudentResult]:
+    """Autograde every collected student, `jobs` at a time, and say who needs attention."""
+    notebooks = course.notebooks(assignment)
+    if not (course.root / "release" / assignment).exists():
+        release(course, [assignment])
+    students = sorted(p.name for p in (course.root / "submitted").iterdir()
+                      if p.is_dir() and (p / assignment).is_dir()) \
+        if (course.root / "submitted").is_dir() else []
+    problems_file = course.root / "submitted" / f".{assignment}-problems.json"
+    problems = json.loads(problems_file.read_text()) if problems_file.exists() else {}
+    from . import sandbox as sb
+    from .checks import BOOKS
+    from .scan import scan_notebook
+
+    caps = sb.check(max(1, jobs)) if sandbox is not False else None
+    if sandbox is True and caps is not None and not caps.ok:
+        raise RuntimeError("--sandbox on: refusing to grade, this machine cannot give the student's "
+                           "kernel: " + "; ".join(caps.missing))
+    use_sandbox = bool(caps and caps.ok)
+    per_cell = cell_timeout or int(os.environ.get("COLORLAB_CELL_TIMEOUT", "60"))
+    done: list[str] = []
+    start_all = time.monotonic()
+    failed: dict[str, str] = {}
+
+    notes_dir = Path(tempfile.mkdtemp(prefix="colorlab-notes-"))
+
+    def grade_chunk(slot_group: tuple[int, list[str]]) -> None:
+        """One nbgrader process for a group of students (all but the other groups' ids): its
+        start-up is paid once per group, and one student's failure stays with that student.
+        Each group's kernels run as a grader user no other job on this machine holds meanwhile
+        (sandbox.lease), in its own runtime folder."""
+        _, group = slot_group
+        if not group:
+            return
+        others = ",".join(sid for sid in students if sid not in group)
+        with contextlib.ExitStack() as stack:
+            tmp = stack.enter_context(tempfile.TemporaryDirectory(prefix="colorlab-grade-"))
+            # this job's own grader user, held (machine-wide) for as long as its nbgrader runs
+            uid = stack.enter_context(sb.lease()) if use_sandbox else None
+            runtime = Path(tempfile.mkdtemp(prefix="job-", dir=sb.runtime_base())) if use_sandbox \
+                else Path(tmp) / "runtime"
+            runtime.mkdir(exist_ok=True)
+            env = {**course.env(), "JUPYTER_RUNTIME_DIR": str(runtime),
+                   "COLORLAB_CELL_TIMEOUT": str(per_cell), "COLORLAB_NOTES_DIR": str(notes_dir)}
+            args = ["autograde", assignment, "--force"]
+            if others:
+                args.append(f"--CourseDirectory.student_id_exclude={others}")
+            if use_sandbox:
+                env["JUPYTER_PATH"] = str(Path(tmp) / "jupyter")
+                env["COLORLAB_SANDBOX_UID"] = str(uid)
+                args += [f"--Execute.kernel_name={sb.write_kernelspec(Path(tmp) / 'jupyter')}",
+                         "--KernelManager.transport=ipc",
+                         f"--KernelManager.connection_file={runtime / 'kernel.json'}"]
+            cmd = [sys.executable, "-m", "nbgrader", *args]
+            proc = subprocess.Popen(cmd, cwd=course.root, env=env, stdout=subprocess.PIPE,
+                                    stderr=subprocess.STDOUT, text=True)
+            current = None
+            seen: dict[str, list[str]] = {}
+
+            def read() -> None:
+                """Follow nbgrader's log: who is being graded now, and who it gave up on."""
+                nonlocal current
+                assert proc.stdout is not None
+                for line in proc.stdout:
+                    m = re.search(r"submitted/([^/]+)/", line) if "Sanitizing" in line else None
+                    if m and m.group(1) != current:
+                        if current is not None:
+                            _tick(current)
+                        current = m.group(1)
+                    if current is not None:
+                        seen.setdefault(current, []).append(line)
+                    if "error processing assignment" in line:
+                        sid = re.search(r"for student '([^']+)'", line)
+                        if sid:
+                            failed[sid.group(1)] = _why("".join(seen.get(sid.group(1), [])))
+
+            reader = threading.Thread(target=read, daemon=True)
+            reader.start()
+            # A backstop beyond the per-cell timeouts: a silent hang cannot hold the batch. Every
+            # wait here is bounded, the log's end included (a stray process could hold the pipe).
+            killed = False
+            try:
+                proc.wait(timeout=(per_cell * 12 + 60) * len(group) + 60)
+            except subprocess.TimeoutExpired:
+                killed = True
+                proc.kill()
+                proc.wait(timeout=60)
+            if use_sandbox:
+                sb.empty_user(uid)  # a kernel that would not exit still holds the log open
+            reader.join(timeout=30)
+            if killed or reader.is_alive():
+                for sid in group:
+                    if sid not in done and sid != current:
+                        failed.setdefault(sid, "grading took too long and was stopped")
+                if current is not None:
+                    failed.setdefault(current, "grading took too long and was stopped")
+            if current is not None:
+                _tick(current)
+            if use_sandbox:
+                shutil.rmtree(runtime, ignore_errors=True)
+
+    def _tick(sid: str) -> None:
+        done.append(sid)
+        bar = "#" * int(30 * len(done) / max(1, len(students)))
+        progress(f"[{bar:<30}] {len(done)}/{len(students)} {sid}")
+
+    groups = [(i, students[i::max(1, jobs)]) for i in range(max(1, jobs))]
+    with ThreadPoolExecutor(max_workers=len(groups)) as pool:
+        list(pool.map(grade_chunk, groups))
+    results = []
+    for sid in students:
+        notes = ([failed[sid]] if sid in failed else []) + _inspect(course, assignment, sid, notebooks)
+        for name in notebooks:
+            f = notes_dir / f"{sid}__{assignment}__{name}.json"
+            if f.exists():
+                notes += [f"{name}: {n}" for n in json.loads(f.read_text())]
+            sub = course.root / "submitted" / sid / assignment / f"{name}.ipynb"
+            book = BOOKS.get((assignment, name))
+            if sub.exists() and book is not None:
+                notes += scan_notebook(sub, book.blocked)
+        results.append(StudentResult(sid, None, 0.0, list(dict.fromkeys(notes))))
+    shutil.rmtree(notes_dir, ignore_errors=True)
+    _zero_failed(course, assignment, {sid: why for sid, why in failed.items()})
+    scores = _scores(course, assignment)
+    full = max((m for _, m in scores.values()), default=0.0)
+    for r in results:
+        if r.student in scores:
+            r.score, r.max_score = scores[r.student]
+        if r.score is None:                 # nbgrader gave up on it: nothing was earned
+            r.score, r.max_score = 0.0, full
+        if r.student in problems:
+            r.attention.insert(0, problems[r.student])
+    for sid, why in problems.items():
+        if sid not in {r.student for r in results}:
+            results.append(StudentResult(sid, 0.0, full, [why]))
+    elapsed = time.monotonic() - start_all
+    progress(f"graded {len(students)} submission(s) in {elapsed:.1f} s "
+             f"({len(students) * len(notebooks) / max(elapsed, 1e-9):.2f} notebooks/s), "
+             f"sandbox {'on' if use_sandbox else 'OFF'}")
+    return sorted(results, key=lambda r: r.student)
+
+
+def _zero_failed(course: Course, assignment: str, failed: dict[str, str]) -> None:
+    """A submission nbgrader gave up on scores 0 in the gradebook, with the reason as each
+    cell's comment: the gradebook must say what the last grading found, not keep an older
+    run's scores (nbgrader's "Removing failed assignment" leaves them)."""
+    if not failed:
+        return
+    from nbgrader.api import Gradebook, MissingEntry
+
+    with Gradebook(f"sqlite:///{course.root / 'gradebook.db'}") as gb:
+        for sid, why in failed.items():
+            try:
+                sub = gb.find_submission(assignment, sid)
+            except MissingEntry:
+                gb.update_or_create_student(sid)
+                try:
+                    sub = gb.add_submission(assignment, sid)
+                except Exception:
+                    continue
+            for nb in sub.notebooks:
+                for g in nb.grades:
+                    g.auto_score = 0.0
+                    g.manual_score = None
+                for c in nb.comments:
+                    c.auto_comment = f"not graded: {why}"
+            gb.db.commit()
+
+
+def _why(log: str) -> str:
+    """nbgrader's reason for giving up on a notebook, in a line a person can act on."""
+    if "CellTimeoutError" in log or "Timeout waiting for" in log or "timed out" in log.lower():
+        return "a cell ran past the time limit; the notebook could not be graded (scored 0)"
+    if "DeadKernelError" in log or "Kernel died" in log or "kernel died" in log.lower():
+        return "the kernel died (os._exit, a crash or out of memory); scored 0"
+    last = [ln for ln in log.splitlines() if ln.strip()][-3:]
+    return "nbgrader could not grade it: " + (" / ".join(x.strip()[:80] for x in last) or "?")
+
+
+def summary(results: list[StudentResult]) -> str:
+    lines = []
+    for r in results:
+        score = "-" if r.score is None else f"{r.score:g}/{r.max_score:g}"
+        lines.append(f"{r.student:<20} {score:>9}")
+    attention = [(r.student, n) for r in results for n in r.attention]
+    lines.append(f"{len(attention)} thing(s) need attention" + (":" if attention else ""))
+    lines += [f"  NEEDS ATTENTION {sid}: {note}" for sid, note in attention]
+    return "\n".join(lines)
+
+
+# --- feedback, export ---------------------------------------------------------------------------
+
+def feedback(course: Course, assignment: str) -> Path:
+    run = course.nbgrader("generate_feedback", assignment, "--force", timeout=900)
+    if run.returncode != 0:
+        raise RuntimeError(f"nbgrader generate_feedback failed:\n{run.stdout}{run.stderr}")
+    return course.root / "feedback"
+
+
+def export(course: Course, to: str | Path = "grades.csv") -> Path:
+    path = Path(to).resolve()
+    run = course.nbgrader("export", f"--to={path}", timeout=300)
+    if run.returncode != 0:
+        raise RuntimeError(f"nbgrader export failed:\n{run.stdout}{run.stderr}")
+    return path
+
+
+def hide_hidden_tests(nb, resources=None):
+    """For feedback: drop hidden test regions from the cells, and the tracebacks of the cells
+    that had them (a traceback would quote the hidden line). Used by nbgrader_config.py."""
+    for cell in nb.cells:
+        if cell.cell_type != "code" or "### BEGIN HIDDEN TESTS" not in cell.source:
+            continue
+        kept, hiding = [], False
+        for line in cell.source.splitlines():
+            if "### BEGIN HIDDEN TESTS" in line:
+                hiding = True
+            elif "### END HIDDEN TESTS" in line:
+                hiding = False
+            elif not hiding:
+                kept.append(line)
+        cell.source = "\n".join(kept + ["# (hidden tests ran here)"])
+        for out in cell.get("outputs", []):
+            if out.get("output_type") == "error":
+                out["traceback"] = [f"{out.get('ename', 'Error')}: {out.get('evalue', '')}"]
+    return nb, resources or {}
+
+
+try:  # an nbconvert preprocessor wrapping hide_hidden_tests, when nbconvert is installed
+    from nbconvert.preprocessors import Preprocessor
+    from traitlets import Bool
+
+    class HideHiddenTests(Preprocessor):
+        enabled = Bool(True).tag(config=True)      # nbconvert preprocessors start disabled
+
+        def preprocess(self, nb, resources):
+            return hide_hidden_tests(nb, resources)
+except ImportError:  # pragma: no cover
+    pass
