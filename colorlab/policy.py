@@ -175,7 +175,7 @@ def startup_check(decide: Decide, color: str, frames: Sequence[tuple[str, np.nda
         t0 = time.perf_counter()
         try:
             got = decide(frame.copy(), color)
-        except Exception as exc:  # noqa: BLE001
+        except (Exception, SystemExit) as exc:  # noqa: BLE001 - sys.exit() in decide too
             raise PolicyError(f"decide raised on the sample frame '{name}': "
                               f"{type(exc).__name__}: {exc}") from exc
         dt = time.perf_counter() - t0
@@ -215,7 +215,13 @@ class SafePolicy:
         last = self._last_log.get(kind)
         if last is None or now - last >= THROTTLE_S:
             self._last_log[kind] = now
+            self._emit(level, text)
+
+    def _emit(self, level: str, text: str) -> None:
+        try:
             self.log(level, text)
+        except Exception:  # noqa: BLE001 - a failing logger must not turn a stop into a crash
+            pass
 
     def step(self, frame_bgr: np.ndarray) -> Verdict:
         """Call decide on one frame; never raises except PolicyStopped."""
@@ -225,7 +231,7 @@ class SafePolicy:
         t0 = self.clock()
         try:
             out = self.decide(frame_bgr, self.color)
-        except Exception as exc:  # noqa: BLE001 - a student's bug is a stop, never a dead node
+        except (Exception, SystemExit) as exc:  # noqa: BLE001 - a bug is a stop, never a dead node
             dt = self.clock() - t0
             self.counts["errors"] += 1
             detail = f"{type(exc).__name__}: {exc}"
@@ -258,5 +264,5 @@ class SafePolicy:
         if self.over_in_a_row >= self.max_over:
             self.stopped = (f"decide was over its time budget ({self.budget_s:.3f} s) on "
                             f"{self.over_in_a_row} frames in a row (last {dt:.3f} s): policy stopped")
-            self.log("error", self.stopped)
+            self._emit("error", self.stopped)
         return True

@@ -7,12 +7,18 @@ stop arriving, a refusal to start (with a stop) on bad parameters, misspelt para
 a second node of the same name, and a stop that is acknowledged before shutdown on SIGINT and
 SIGTERM. A hard death (SIGKILL, out of memory) is covered only by cmd_vel_guard, a separate
 process the launch file starts between this node and the base.
+
+With `policy:=/path/team.py` a student's decide(frame_bgr, color) drives in place of the kit's
+Follower, inside colorlab.policy's safety (clamped, NaN and errors give zero, a time budget per
+frame); the node refuses to start (zero, the reason, exit 2) when decide fails on sample frames.
+Debug images are published from their own thread, so the command never waits for them.
 """
 
 import difflib
 import json
 import math
 import os
+import queue
 import signal
 import sys
 import threading
@@ -21,10 +27,13 @@ import time
 from colorlab import Command, Follower, FollowerConfig, image_from_msg, image_to_msg_fields
 from colorlab import overlay, STOP
 from colorlab.config import READ_ONLY, read_params_file
+from colorlab.follower import Step
+from colorlab.policy import load_policy, PolicyError, SafePolicy, startup_check
 from colorlab.rosimg import image_from_compressed
 from colorlab.safety import FrameWatchdog
 import cv2
 from geometry_msgs.msg import Twist
+import numpy as np
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 from rcl_interfaces.msg import ParameterType, SetParametersResult
 import rclpy
@@ -53,6 +62,9 @@ STATUS_WAIT_S = 4.0     # once the name is seen: time for its status subscriptio
 DISCOVERY_WAIT_S = 4.0
 # Parameters every rclpy node may be given besides the follower's own.
 ROS_PARAMS = ('use_sim_time', 'start_type_description_service')
+# The node's own parameters besides FollowerConfig's: read once at start.
+POLICY_PARAM = 'policy'
+NODE_PARAMS = (POLICY_PARAM,)
 _TYPES = {
     'str': ParameterType.PARAMETER_STRING,
     'int': ParameterType.PARAMETER_INTEGER,
@@ -94,7 +106,8 @@ def unknown_parameters(names):
     known = [spec.name for spec in FollowerConfig.params()]
     out = []
     for name in sorted(names):
-        if name in known or name in ROS_PARAMS or name.startswith('qos_overrides.'):
+        if (name in known or name in ROS_PARAMS or name in NODE_PARAMS
+                or name.startswith('qos_overrides.')):
             continue
         close = difflib.get_close_matches(name, known, n=1, cutoff=0.6)
         out.append(f'{name!r} (did you mean {close[0]!r}?)' if close else repr(name))
@@ -139,9 +152,18 @@ class ColorFollowerNode(Node):
             values = {spec.name: self.get_parameter(spec.name).value
                       for spec in FollowerConfig.params()}
             config = FollowerConfig.from_mapping(values)
+            self.declare_parameter(POLICY_PARAM, '', ParameterDescriptor(
+                name=POLICY_PARAM, type=ParameterType.PARAMETER_STRING, read_only=True,
+                description="a student's team.py whose decide(frame_bgr, color) drives in "
+                            "place of the kit's follower; empty: the kit's follower"))
+            policy_path = self.get_parameter(POLICY_PARAM).value
         except Exception as exc:  # values, types, ranges, names: all end in a stopped robot
             raise StartRefused(f'invalid parameters, not starting: {exc}', self.cmd_topic) from exc
         self.follower = Follower(config)
+        self.policy, self.policy_info = None, {'name': 'colorlab.Follower (the kit)'}
+        self.fatal = None               # why the node must stop for good (the policy stopped)
+        if policy_path:
+            self.policy, self.policy_info = self.load_student_policy(policy_path, config)
         self.watchdog = FrameWatchdog(config.frame_timeout, start=time.monotonic())
         self._stopped_for_timeout = False
         self._last_timeout_stop = 0.0
@@ -166,12 +188,63 @@ class ColorFollowerNode(Node):
         self.counts = {'frames': 0, 'bad_frames': 0, 'errors': 0, 'commands': 0, 'stops': 0,
                        'debug_images': 0, 'debug_bytes': 0, 'reason': 'starting'}
         self.add_on_set_parameters_callback(self.on_parameters)
+        self.debug_slot = queue.Queue(maxsize=1)    # the newest frame's step; older ones dropped
+        self.debug_thread = threading.Thread(target=self.debug_loop, name='debug images',
+                                             daemon=True)
+        self.debug_thread.start()
         self.timer = self.create_timer(min(0.05, config.frame_timeout / 4), self.on_timer)
         self.status_timer = self.create_timer(1.0, self.publish_status)
         self.stop()
         kind = 'CompressedImage' if compressed else 'Image'
         self.get_logger().info(f'following {config.target_color} on {config.image_topic} '
-                               f'({kind}), commands on {self.cmd_topic}')
+                               f'({kind}), commands on {self.cmd_topic}; driving: '
+                               f'{self.policy_label()}')
+
+    # --- a student's policy -----------------------------------------------------------------
+    def load_student_policy(self, path, config):
+        """Load team.py, run it on the sample frames; StartRefused with the reason on failure."""
+        try:
+            decide = load_policy(path)
+            checked = startup_check(decide, config.target_color)
+        except PolicyError as exc:
+            raise StartRefused(f'policy refused, not starting: {exc}', self.cmd_topic) from exc
+        module = sys.modules.get(getattr(decide, '__module__', ''), None)
+        info = {'name': os.path.basename(path), 'path': os.path.abspath(path)}
+        for key in ('STUDENT', 'ASSIGNMENT', 'SOURCE_SHA256'):
+            value = getattr(module, key, None)
+            if isinstance(value, str):
+                info[key.lower()] = value
+        slowest = max(dt for _, _, dt in checked)
+        self.get_logger().info(f'policy {info["path"]} passed the start-up check on '
+                               f'{len(checked)} sample frames (slowest {1000 * slowest:.1f} ms)')
+        safe = SafePolicy(decide, config.target_color, log=self.policy_log)
+        return safe, info
+
+    def policy_log(self, level, text):
+        """Log a line of the policy's safety (throttled there); one call site a level."""
+        if level == 'error':
+            self.get_logger().error(text)
+        else:
+            self.get_logger().warning(text)
+
+    def policy_label(self):
+        """Which policy drives, in a few words: for the log and the debug image."""
+        info = self.policy_info
+        if self.policy is None:
+            return info['name']
+        who = ', '.join(info[k] for k in ('student', 'assignment') if k in info)
+        return f'{info["name"]}' + (f' ({who})' if who else '')
+
+    def policy_step(self, frame):
+        """One frame through the student's decide, behind the safety; a Step for the debug view."""
+        self.policy.color = self.follower.config.target_color
+        verdict = self.policy.step(frame)
+        if self.policy.stopped and self.fatal is None:
+            self.fatal = self.policy.stopped
+        self.counts['policy_counts'] = dict(self.policy.counts)
+        reason = 'policy ' + (verdict.problem or 'ok')
+        return Step(verdict.command, reason, None, np.zeros(frame.shape[:2], np.uint8), None,
+                    frame, self.follower.config.image_flip)
 
     # --- start-up ---------------------------------------------------------------------------
     def another_follower(self, executor, window_s=DUPLICATE_WINDOW_S):
@@ -232,7 +305,8 @@ class ColorFollowerNode(Node):
         try:
             try:
                 frame = self.decode(msg)
-                step = self.follower.step(frame)
+                step = self.follower.step(frame) if self.policy is None else (
+                    self.policy_step(frame))
             except ValueError as exc:
                 self.stop()
                 self.counts['bad_frames'] += 1
@@ -245,7 +319,7 @@ class ColorFollowerNode(Node):
             if not (math.isfinite(cmd.linear_x) and math.isfinite(cmd.angular_z)):
                 cmd = STOP                  # Command cannot be NaN; kept as a last line of defence
             self.publish(cmd)
-            self.publish_debug(step, msg.header)
+            self.hand_to_debug(step, msg.header)
         except Exception as exc:  # noqa: B902 - any error must end in a stop, not a dead node
             self.failed('the frame callback', exc)
 
@@ -273,7 +347,8 @@ class ColorFollowerNode(Node):
             return                      # silent while looking for another follower's status
         try:
             status = dict(self.counts, target_color=self.follower.config.target_color,
-                          node=self.get_fully_qualified_name(), instance=list(self.instance))
+                          node=self.get_fully_qualified_name(), instance=list(self.instance),
+                          policy=self.policy_info)
             self.status_pub.publish(String(data=json.dumps(status)))
         except Exception as exc:  # noqa: B902
             self.failed('the status timer', exc)
@@ -313,12 +388,60 @@ class ColorFollowerNode(Node):
         mode = self.follower.config.publish_debug
         return mode == 'always' or (mode == 'auto' and publisher.get_subscription_count() > 0)
 
+    def hand_to_debug(self, step, header):
+        """Give the debug thread this frame's step (replacing one it has not taken yet)."""
+        if not (self.wants(self.debug_pub) or self.wants(self.mask_pub)):
+            return
+        try:
+            self.debug_slot.get_nowait()
+        except queue.Empty:
+            pass
+        try:
+            self.debug_slot.put_nowait((step, header))
+        except queue.Full:              # only this thread puts: cannot happen, never blocks
+            pass
+
+    def debug_loop(self):
+        """Run the debug thread: publish the newest step handed over, until the node goes."""
+        while True:
+            item = self.debug_slot.get()
+            if item is None:
+                return
+            try:
+                self.publish_debug(*item)
+            except Exception as exc:  # noqa: B902 - a failed picture must not stop the pictures
+                self.get_logger().error(f'debug image: {type(exc).__name__}: {exc}',
+                                        throttle_duration_sec=2.0)
+
+    def close_debug(self, wait_s=2.0):
+        """End the debug thread (bounded wait)."""
+        try:
+            self.debug_slot.get_nowait()
+        except queue.Empty:
+            pass
+        try:
+            self.debug_slot.put(None, timeout=wait_s)
+        except queue.Full:
+            return
+        self.debug_thread.join(timeout=wait_s)
+
+    def debug_image(self, step):
+        """Draw the overlay; with a student's policy, also who drives and what it commanded."""
+        img = overlay(None, step)
+        if self.policy is not None:
+            c = step.command
+            cv2.putText(img, f'policy: {self.policy_label()}', (20, 70),
+                        cv2.FONT_HERSHEY_SIMPLEX, 0.6, (0, 255, 255), 2)
+            cv2.putText(img, f'linear {c.linear_x:.2f} angular {c.angular_z:.2f}', (20, 98),
+                        cv2.FONT_HERSHEY_SIMPLEX, 0.6, (0, 255, 255), 2)
+        return img
+
     def publish_debug(self, step, header):
         """Publish the overlay and the mask, scaled by debug_scale, to whoever watches."""
         scale = self.follower.config.debug_scale
-        for pub, make, enc in ((self.debug_pub, lambda: overlay(None, step), 'bgr8'),
+        for pub, make, enc in ((self.debug_pub, lambda: self.debug_image(step), 'bgr8'),
                                (self.mask_pub, lambda: step.mask, 'mono8')):
-            if not self.wants(pub):
+            if not self.wants(pub) or (self.policy is not None and pub is self.mask_pub):
                 continue
             img = scaled(make(), scale)
             out = Image()
@@ -389,9 +512,15 @@ def main(args=None):
                     '--ros-args -r __node:=another_name')
                 refused = True
                 break
+            if node.fatal is not None:          # the student's policy was stopped for good
+                node.stop()
+                node.get_logger().error(f'stopping the node: {node.fatal}')
+                refused = True
+                break
     except ExternalShutdownException:
         pass
     finally:
+        node.close_debug()
         stop_and_wait(node, node.cmd_pub, node.cmd_topic)
         executor.remove_node(node)
         node.destroy_node()

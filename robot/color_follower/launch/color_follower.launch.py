@@ -7,7 +7,8 @@ The follower publishes on /color_follower/cmd_vel; cmd_vel_guard relays to the b
 (cmd_vel_topic, default /cmd_vel) and sends zero when the follower falls silent for
 guard_timeout seconds, e.g. after a SIGKILL. guard:=false wires the follower straight to the
 base as in the lecture (then nothing covers a hard death). Both run with the robot's Fast DDS
-profile (dds_profile:= empty to keep Fast DDS's defaults).
+profile (dds_profile:= empty to keep Fast DDS's defaults). policy:=/path/team.py drives with a
+student's decide (from `colorlab follower export`) in place of the kit's follower.
 """
 
 import os
@@ -40,6 +41,9 @@ def _nodes(context):
     file_values = read_params_file(params_file)
     changed = launch_overrides(values, base=file_values)
     follower, guard_params = plan(file_values, changed, guard, timeout)
+    policy = LaunchConfiguration('policy').perform(context)
+    if policy:
+        follower['policy'] = os.path.abspath(os.path.expanduser(policy))
     nodes = [Node(
         package='color_follower',
         executable='color_follower_node',
@@ -72,6 +76,10 @@ def generate_launch_description():
         DeclareLaunchArgument(
             'guard_timeout', default_value='0.3',
             description='the guard sends zero after this many seconds without a command'),
+        DeclareLaunchArgument(
+            'policy', default_value='',
+            description="a student's team.py (colorlab follower export) to drive with; "
+                        "empty: the kit's follower"),
         DeclareLaunchArgument(
             'dds_profile', default_value=os.path.join(share, 'config', 'fastdds_robot.xml'),
             description='Fast DDS XML profile for both nodes; empty = Fast DDS defaults'),

@@ -1,0 +1,1 @@
+../../../colorlab/policy.py
