@@ -29,8 +29,8 @@ SIZE = (640, 480)
 RATE_HZ = 30.0
 
 
-def camera(seconds: float, rate: float) -> dict:
-    """Publish frames at `rate` for `seconds` once someone subscribes; report what was sent."""
+def camera(seconds: float, rate: float, subscribers: int = 2) -> dict:
+    """Publish frames at `rate` for `seconds` once `subscribers` match; report what was sent."""
     import rclpy
     from rclpy.qos import QoSProfile, ReliabilityPolicy
     from rosharness import frame_fields
@@ -42,7 +42,7 @@ def camera(seconds: float, rate: float) -> dict:
     pub = node.create_publisher(Image, "/camera/image_raw",
                                 QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE))
     end = time.monotonic() + 20
-    while pub.get_subscription_count() < 2 and time.monotonic() < end:
+    while pub.get_subscription_count() < subscribers and time.monotonic() < end:
         time.sleep(0.05)
     time.sleep(1.0)                       # let the subscribers finish matching
     msg = Image()
@@ -81,9 +81,12 @@ def counter(seconds: float) -> dict:
     return {"received": len(got)}
 
 
-def _role(role: str, domain: int, env: dict, seconds: float, log: Path) -> subprocess.Popen:
+def role(name: str, domain: int, env: dict, seconds: float, log: Path,
+         subscribers: int = 2) -> subprocess.Popen:
+    """Start this file as the camera or the counter in a process of its own (JSON on stdout)."""
     return subprocess.Popen(
-        [sys.executable, __file__, "--role", role, "--seconds", str(seconds)],
+        [sys.executable, __file__, "--role", name, "--seconds", str(seconds),
+         "--subscribers", str(subscribers)],
         env={**ros_env(domain), **env}, stdout=subprocess.PIPE, stderr=open(log, "w"),
         text=True)
 
@@ -96,8 +99,8 @@ def run(seconds: float = 60.0, profile: bool = False, log_dir: Path | None = Non
     node = NodeProcess(domain, {"frame_timeout": 5.0}, log_dir, env=env)
     time.sleep(3.0)                        # the follower's start-up check (2 s) before frames
     tag = "profile" if profile else "default"
-    cnt = _role("counter", domain, env, seconds + 25, log_dir / f"counter_{tag}.log")
-    cam = _role("camera", domain, env, seconds, log_dir / f"camera_{tag}.log")
+    cnt = role("counter", domain, env, seconds + 25, log_dir / f"counter_{tag}.log")
+    cam = role("camera", domain, env, seconds, log_dir / f"camera_{tag}.log")
     try:
         sent = json.loads(cam.communicate(timeout=seconds + 60)[0].strip().splitlines()[-1])
         out = cnt.communicate(timeout=40)[0].strip().splitlines()
@@ -114,6 +117,37 @@ def run(seconds: float = 60.0, profile: bool = False, log_dir: Path | None = Non
             "node_frames": status.get("frames") if status else None,
             "xml_errors": [line for line in (logs + node.log()).splitlines()
                            if "XML" in line and "rror" in line]}
+
+
+def watched(t, node, env: dict, seconds: float, log_dir: Path) -> dict:
+    """The follower `node` while tester `t` views its debug and mask images: a camera process
+    (with `env`) sends 640x480 frames at 30 Hz for `seconds`; what the node took, and its CPU."""
+    from rosharness import cpu_seconds
+
+    t.subscribe_debug(True, mask=True)
+    t.wait_for(lambda: t.node.count_subscribers("/color_follower/mask") > 0, 5, "the viewer")
+    t.spin(1.0)                                     # the node sees the viewer
+    before = t.next_status()
+    cam = role("camera", t.domain, env, seconds, log_dir / "camera_watched.log", subscribers=1)
+    cpu0, t0 = cpu_seconds(node.proc.pid), time.monotonic()
+    try:
+        end = time.monotonic() + seconds + 30
+        while cam.poll() is None and time.monotonic() < end:
+            t.spin(0.1)                             # the viewer takes its images meanwhile
+        sent = json.loads(cam.communicate(timeout=10)[0].strip().splitlines()[-1])["sent"]
+    finally:
+        if cam.poll() is None:
+            cam.kill()
+            cam.wait()
+    cpu, wall = cpu_seconds(node.proc.pid) - cpu0, time.monotonic() - t0
+    t.spin(0.5)
+    after = t.next_status()
+    t.subscribe_debug(False)
+    frames = after["frames"] - before["frames"]
+    return {"sent": sent, "frames": frames, "seconds": seconds,
+            "debug_images": after["debug_images"] - before["debug_images"],
+            "bad_frames": after["bad_frames"], "errors": after["errors"],
+            "cpu_s": cpu, "wall_s": wall, "cpu_ms_per_frame": 1000 * cpu / max(1, frames)}
 
 
 def _last_status(domain: int) -> dict | None:
@@ -186,9 +220,10 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--seconds", type=float,
                     default=float(os.environ.get("COLORLAB_DELIVERY_SECONDS", "60")))
     ap.add_argument("--role", choices=("camera", "counter"))
+    ap.add_argument("--subscribers", type=int, default=2, help="(camera) subscribers to wait for")
     args = ap.parse_args(argv)
     if args.role == "camera":
-        print(json.dumps(camera(args.seconds, RATE_HZ)), flush=True)
+        print(json.dumps(camera(args.seconds, RATE_HZ, args.subscribers)), flush=True)
         return 0
     if args.role == "counter":
         print(json.dumps(counter(args.seconds)), flush=True)

@@ -1,5 +1,6 @@
 """Frame-in to /cmd_vel-out latency of the real node over DDS on loopback, the image bytes it
-publishes per frame with and without a debug subscriber, then frame_delivery.py: frames
+publishes per frame with and without a debug subscriber, the rate and CPU of the node while a
+viewer watches with and without Humble's message field checks, then frame_delivery.py: frames
 delivered at 30 Hz with and without the robot's Fast DDS profile (60 s each; --delivery-seconds
 or COLORLAB_DELIVERY_SECONDS to change), and the CompressedImage decode cost. Run inside a
 private network namespace:
@@ -19,7 +20,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests" / "ros"))
 
-from rosharness import NodeProcess, Tester, frame_fields, isolated, next_domain  # noqa: E402
+from rosharness import HUMBLE_CHECKS, NodeProcess, Tester, frame_fields, isolated, next_domain, profile_env  # noqa: E402
 
 N = 100
 
@@ -63,11 +64,62 @@ def bytes_per_frame(t: Tester, frames: list[dict], debug: bool) -> float:
     return (end["debug_bytes"] - start["debug_bytes"]) / max(1, frames_seen)
 
 
+def field_checks() -> str:
+    """What one 640x480 Image.data assignment costs with and without the field checks."""
+    import array
+
+    from sensor_msgs.msg import Image
+
+    raw = bytes(640 * 480 * 3)
+    lines = ["one 640x480 bgr8 Image.data assignment (median of 5):"]
+    for checks in (False, True):
+        for name, make in (("bytes", lambda: raw), ("array.array", lambda: array.array("B", raw))):
+            times = []
+            for _ in range(5):
+                msg, value = Image(check_fields=checks), make()
+                t0 = time.perf_counter()
+                msg.data = value
+                times.append(1000 * (time.perf_counter() - t0))
+            lines.append(f"  {'checked (Humble)' if checks else 'unchecked       '}  {name:11s} "
+                         f"{statistics.median(times):8.2f} ms")
+    return "\n".join(lines)
+
+
+def watched_rate(seconds: float) -> str:
+    """The node's rate and CPU at 30 Hz with a viewer, with and without Humble's checks."""
+    import tempfile
+
+    import frame_delivery
+
+    lines = [f"the node with debug + mask viewed, 640x480 at 30 Hz for {seconds:.0f} s "
+             "(robot profile in camera and node):"]
+    for checks in (False, True):
+        domain = next_domain()
+        env = {**profile_env(True), **(HUMBLE_CHECKS if checks else {"ROS_PYTHON_CHECK_FIELDS": ""})}
+        with tempfile.TemporaryDirectory() as tmp:
+            node = NodeProcess(domain, {"frame_timeout": 5.0}, Path(tmp), env=env)
+            t = Tester(domain)
+            try:
+                t.wait_for_node()
+                r = frame_delivery.watched(t, node, env, seconds, Path(tmp))
+            finally:
+                t.close()
+                node.close()
+        rate = r["frames"] / seconds          # the camera sent for `seconds`
+        lines.append(f"  {'ROS_PYTHON_CHECK_FIELDS=1' if checks else 'no field checks          '}  "
+                     f"{r['frames']}/{r['sent']} frames ({rate:.1f}/s), node CPU "
+                     f"{100 * r['cpu_s'] / r['wall_s']:.0f}% of a core, "
+                     f"{r['cpu_ms_per_frame']:.1f} ms per frame")
+    return "\n".join(lines)
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description="node latency and frame delivery over DDS")
     ap.add_argument("--delivery-seconds", type=float,
                     default=float(os.environ.get("COLORLAB_DELIVERY_SECONDS", "60")),
                     help="run length of each frame-delivery configuration (0 skips it)")
+    ap.add_argument("--watched-seconds", type=float, default=10.0,
+                    help="run length of each field-check configuration")
     args = ap.parse_args(argv)
     ok, why = isolated()
     if not ok:
@@ -99,6 +151,8 @@ def main(argv: list[str] | None = None) -> int:
     finally:
         t.close()
         node.close()
+    print(field_checks())
+    print(watched_rate(args.watched_seconds))
     if args.delivery_seconds > 0:
         import frame_delivery
 

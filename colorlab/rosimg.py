@@ -8,6 +8,7 @@ publishes `rgb8`, and reading that as BGR swaps red and blue.
 
 from __future__ import annotations
 
+import array
 from typing import Any
 
 import cv2
@@ -16,8 +17,8 @@ import numpy as np
 from ._validate import check_bgr
 
 __all__ = [
-    "bytes_per_pixel", "COMPRESSED_FORMATS", "compressed_fields", "ENCODINGS", "image_from_compressed",
-    "image_from_msg", "image_to_msg_fields", "MAX_PIXELS",
+    "byte_array", "bytes_per_pixel", "COMPRESSED_FORMATS", "compressed_fields", "ENCODINGS",
+    "image_from_compressed", "image_from_msg", "image_to_msg_fields", "MAX_PIXELS",
 ]
 
 # encoding -> bytes per pixel, for every encoding image_from_msg decodes
@@ -71,10 +72,31 @@ def image_from_msg(msg: Any) -> np.ndarray:
         )
     rows = buf[: step * h].reshape(h, step)[:, : w * bpp]
     px = rows.reshape(h, w, bpp)
+    try:
+        return _to_bgr(px, enc, bool(getattr(msg, "is_bigendian", 0)))
+    except cv2.error as exc:       # an OpenCV that cannot convert this shape: a bad frame
+        raise ValueError(f"OpenCV {cv2.__version__} cannot convert this {w}x{h} {enc} image: "
+                         f"{str(exc).strip().splitlines()[-1]}") from exc
+
+
+# OpenCV 4.5.4 (Ubuntu 22.04's) refuses RGB2BGR/BGR2RGB on a 1x1 image ("_step >= minstep"):
+# images this small swap their channels by slicing instead (cvtColor is far faster on frames).
+_TINY = 16
+
+
+def _swap_rb(px: np.ndarray) -> np.ndarray:
+    """RGB <-> BGR of a 3-channel image (cvtColor, or slicing for tiny images)."""
+    if px.shape[0] * px.shape[1] < _TINY:
+        return px[:, :, ::-1].copy()
+    return cv2.cvtColor(np.ascontiguousarray(px), cv2.COLOR_RGB2BGR)
+
+
+def _to_bgr(px: np.ndarray, enc: str, big_endian: bool) -> np.ndarray:
+    """The (h, w, bytes_per_pixel) pixels of an image in `enc` as a BGR uint8 array."""
     if enc in ("bgr8", "8UC3"):
         return px.copy()
     if enc == "rgb8":
-        return cv2.cvtColor(np.ascontiguousarray(px), cv2.COLOR_RGB2BGR)
+        return _swap_rb(px)
     if enc == "bgra8":
         return cv2.cvtColor(np.ascontiguousarray(px), cv2.COLOR_BGRA2BGR)
     if enc == "rgba8":
@@ -82,8 +104,7 @@ def image_from_msg(msg: Any) -> np.ndarray:
     if enc in ("mono8", "8UC1"):
         return cv2.cvtColor(np.ascontiguousarray(px[:, :, 0]), cv2.COLOR_GRAY2BGR)
     if enc in ("mono16", "16UC1"):
-        big = bool(getattr(msg, "is_bigendian", 0))
-        mono = np.ascontiguousarray(px).view(">u2" if big else "<u2")[:, :, 0]
+        mono = np.ascontiguousarray(px).view(">u2" if big_endian else "<u2")[:, :, 0]
         return cv2.cvtColor((mono >> 8).astype(np.uint8), cv2.COLOR_GRAY2BGR)
     code = cv2.COLOR_YUV2BGR_UYVY if enc in ("yuv422", "uyvy") else cv2.COLOR_YUV2BGR_YUY2
     return cv2.cvtColor(np.ascontiguousarray(px), code)
@@ -111,7 +132,8 @@ def image_to_msg_fields(img: np.ndarray, encoding: str = "bgr8", padding: int = 
     """The fields of an Image message holding `img` (BGR, or 2-D for mono encodings).
 
     `padding` extra bytes end every row (step = width*bpp + padding), as some drivers do.
-    Assign the result with `for k, v in fields.items(): setattr(msg, k, v)`.
+    Assign the result with `for k, v in fields.items(): setattr(msg, k, v)`. `data` is an
+    array.array of bytes (see `byte_array`): Humble's message classes take it without a check.
     """
     bytes_per_pixel(encoding)                # refuses an unknown encoding
     if padding < 0:
@@ -131,7 +153,7 @@ def image_to_msg_fields(img: np.ndarray, encoding: str = "bgr8", padding: int = 
     elif encoding in ("bgr8", "8UC3"):
         px = bgr
     elif encoding == "rgb8":
-        px = cv2.cvtColor(bgr, cv2.COLOR_BGR2RGB)
+        px = _swap_rb(bgr)
     elif encoding == "bgra8":
         px = cv2.cvtColor(bgr, cv2.COLOR_BGR2BGRA)
     elif encoding == "rgba8":
@@ -148,8 +170,23 @@ def image_to_msg_fields(img: np.ndarray, encoding: str = "bgr8", padding: int = 
         "encoding": encoding,
         "is_bigendian": 0,
         "step": int(row.shape[1]),
-        "data": np.ascontiguousarray(row).tobytes(),
+        "data": byte_array(row),
     }
+
+
+def byte_array(buf: Any) -> array.array:
+    """Copy any bytes-like object (bytes, a contiguous ndarray...) into an array.array('B').
+
+    What a `uint8[]` field of a ROS message (Image.data, CompressedImage.data) should be given:
+    Humble's generated setter checks every element of anything else in Python (`if __debug__:`,
+    about 0.1 s for one 640x480 frame), but keeps an array.array of type code 'B' as it is.
+
+    >>> byte_array(b"\x01\x02")
+    array('B', [1, 2])
+    """
+    out = array.array("B")
+    out.frombytes(np.ascontiguousarray(buf) if isinstance(buf, np.ndarray) else buf)
+    return out
 
 
 # --- sensor_msgs/CompressedImage (what image_transport publishes on <image_topic>/compressed) ----
@@ -224,4 +261,4 @@ def compressed_fields(img: np.ndarray, fmt: str = "jpeg", quality: int = 90) -> 
     ok, buf = cv2.imencode(".jpg" if fmt == "jpeg" else ".png", bgr, params)
     if not ok:
         raise ValueError(f"OpenCV could not encode a {bgr.shape[1]}x{bgr.shape[0]} image as {fmt}")
-    return {"format": f"bgr8; {fmt} compressed bgr8", "data": buf.tobytes()}
+    return {"format": f"bgr8; {fmt} compressed bgr8", "data": byte_array(buf)}

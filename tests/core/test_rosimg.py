@@ -118,3 +118,30 @@ def test_encode_rejects_bad_input():
         image_to_msg_fields(np.zeros((2, 2, 3), np.uint8), "jpeg")
     with pytest.raises(ValueError, match="img"):
         image_to_msg_fields(np.zeros((2, 2), np.float32), "bgr8")
+
+
+def test_data_is_what_humble_takes_without_a_check_and_tiny_rgb8_frames_convert():
+    """array.array('B') skips Humble's per-element check; a 1x1 rgb8 frame converts even on
+    OpenCV 4.5.4 (Ubuntu 22.04's), whose cvtColor refuses it."""
+    import array
+
+    fields = image_to_msg_fields(np.full((1, 1, 3), (0, 0, 255), np.uint8), "rgb8")
+    assert isinstance(fields["data"], array.array) and fields["data"].typecode == "B"
+    assert fields["data"].tolist() == [255, 0, 0]
+    assert image_from_msg(msg(**fields))[0, 0].tolist() == [0, 0, 255]
+
+
+def test_an_opencv_refusal_is_a_bad_frame_not_a_crash(monkeypatch):
+    """Whatever OpenCV cannot convert is a ValueError, which the node counts as a bad frame."""
+    import cv2
+
+    import colorlab.rosimg as rosimg
+
+    def refuse(*_a, **_k):
+        raise cv2.error("OpenCV(4.5.4) color.simd_helpers.hpp:92: error: (-2:Unspecified error)\n"
+                        "> Invalid number of channels in input image")
+    monkeypatch.setattr(rosimg.cv2, "cvtColor", refuse)
+    frame = image_to_msg_fields(np.zeros((8, 8, 3), np.uint8), "bgr8")
+    frame["encoding"] = "rgb8"
+    with pytest.raises(ValueError, match="cannot convert this 8x8 rgb8 image: > Invalid number"):
+        image_from_msg(msg(**frame))

@@ -1,3 +1,4 @@
+import os
 import sys
 from pathlib import Path
 
@@ -5,7 +6,11 @@ import pytest
 
 sys.path.insert(0, str(Path(__file__).parent))
 
-from rosharness import NodeProcess, Tester, isolated, next_domain  # noqa: E402
+from rosharness import HUMBLE_CHECKS, NodeProcess, Tester, isolated, next_domain  # noqa: E402
+
+# The test process (camera, base, viewer) checks its messages' fields as Humble does, as the
+# nodes it starts do (rosharness.ros_env): read when a message module is first imported.
+os.environ.update(HUMBLE_CHECKS)
 
 sys.path.insert(0, str(Path(__file__).parents[1]))
 

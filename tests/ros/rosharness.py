@@ -3,6 +3,9 @@
 The node runs as its own process. The test process is the camera (publishing rgb8 frames with
 padded rows, as turtlebot3's camera.launch.py does with format:=BGR888) and the robot base
 (subscribing to /cmd_vel). Every wait is bounded.
+
+Every process here builds its messages as Humble's do: ROS_PYTHON_CHECK_FIELDS=1 makes the PyPI
+wheels' generated classes check each field in Python, which Humble's always do (`if __debug__:`).
 """
 
 from __future__ import annotations
@@ -21,6 +24,7 @@ ROOT = Path(__file__).resolve().parents[2]
 PKG = ROOT / "robot" / "color_follower"
 _domains = itertools.count(11)
 PROFILE_VARS = ("FASTRTPS_DEFAULT_PROFILES_FILE", "FASTDDS_DEFAULT_PROFILES_FILE")
+HUMBLE_CHECKS = {"ROS_PYTHON_CHECK_FIELDS": "1"}
 
 
 def isolated() -> tuple[bool, str]:
@@ -43,6 +47,7 @@ def next_domain() -> int:
 
 def ros_env(domain: int) -> dict[str, str]:
     env = {k: v for k, v in os.environ.items() if k not in PROFILE_VARS}   # Fast DDS defaults
+    env.update(HUMBLE_CHECKS)
     env.update(ROS_DOMAIN_ID=str(domain), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST",
                RMW_IMPLEMENTATION="rmw_fastrtps_cpp", PYTHONUNBUFFERED="1",
                PYTHONPATH=os.pathsep.join([str(PKG), str(ROOT), env.get("PYTHONPATH", "")]))
@@ -147,6 +152,7 @@ class Tester:
         self.node.create_subscription(
             String, "/color_follower/status", lambda m: self.status.append(json.loads(m.data)), 10)
         self._debug_sub = None
+        self._mask_sub = None
         self._compressed: dict = {}
 
     def listen(self, topic: str) -> list[Received]:
@@ -172,14 +178,22 @@ class Tester:
         msg.data = fields["data"]
         self._compressed[topic].publish(msg)
 
-    def subscribe_debug(self, on: bool = True) -> None:
+    def subscribe_debug(self, on: bool = True, mask: bool = False) -> None:
+        """A viewer of the debug image (rqt_image_view), and of the mask too if `mask`."""
         if on and self._debug_sub is None:
             self._debug_sub = self.node.create_subscription(
                 self.Image, "/color_follower/debug_image",
                 lambda m: self.debug.append(time.monotonic()), 5)
+            if mask:
+                self._mask_sub = self.node.create_subscription(
+                    self.Image, "/color_follower/mask", lambda m: None, 5)
         elif not on and self._debug_sub is not None:
             self.node.destroy_subscription(self._debug_sub)
             self._debug_sub = None
+            if self._mask_sub is not None:
+                self.node.destroy_subscription(self._mask_sub)
+        if not on:
+            self._mask_sub = None
 
     def spin(self, seconds: float) -> None:
         end = time.monotonic() + seconds
@@ -202,6 +216,11 @@ class Tester:
             last = time.monotonic()
             self.spin(1.0 / rate_hz)
         return last
+
+    def next_status(self, timeout: float = 3.0) -> dict:
+        """The node's next status message (counters), once it has been published."""
+        self.status.clear()
+        return self.wait_for(lambda: self.status and self.status[-1], timeout, "the node's status")
 
     def wait_for(self, predicate, timeout: float, what: str):
         end = time.monotonic() + timeout
@@ -267,3 +286,9 @@ def frame_fields(color: str = "red", bearing_deg: float = 20.0, distance_m: floa
     else:
         img = render(ball_scene(color, distance_m, bearing_deg, radius=radius, seed=seed), cam).image
     return image_to_msg_fields(img, "rgb8", padding=padding)
+
+
+def cpu_seconds(pid: int) -> float:
+    """User + system CPU time a process has used so far (Linux /proc)."""
+    fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")

@@ -42,7 +42,7 @@ def _with_jpeg_size(data: bytes, w: int, h: int) -> bytes:
 
 
 def test_a_header_announcing_a_huge_image_is_refused_before_decoding():
-    data = compressed_fields(_img(), "jpeg")["data"]
+    data = compressed_fields(_img(), "jpeg")["data"].tobytes()
     bomb = _with_jpeg_size(data, 65000, 65000)
     assert 65000 * 65000 > MAX_PIXELS
     with pytest.raises(ValueError, match="65000x65000 is larger than"):
