@@ -1,6 +1,7 @@
 """Frame-in to /cmd_vel-out latency of the real node over DDS on loopback, the image bytes it
 publishes per frame with and without a debug subscriber, the rate and CPU of the node while a
-viewer watches with and without Humble's message field checks, then frame_delivery.py: frames
+viewer watches with and without Humble's message field checks, viewer_latency.py (latency at
+30 Hz with a debug viewer, with and without the kit's profile), then frame_delivery.py: frames
 delivered at 30 Hz with and without the robot's Fast DDS profile (60 s each; --delivery-seconds
 or COLORLAB_DELIVERY_SECONDS to change), and the CompressedImage decode cost. Run inside a
 private network namespace:
@@ -153,6 +154,9 @@ def main(argv: list[str] | None = None) -> int:
         node.close()
     print(field_checks())
     print(watched_rate(args.watched_seconds))
+    import viewer_latency  # does a debug viewer slow the commands? (defaults and the profile)
+
+    viewer_latency.main([])
     if args.delivery_seconds > 0:
         import frame_delivery
 

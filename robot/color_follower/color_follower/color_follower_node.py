@@ -188,6 +188,7 @@ class ColorFollowerNode(Node):
         self.counts = {'frames': 0, 'bad_frames': 0, 'errors': 0, 'commands': 0, 'stops': 0,
                        'debug_images': 0, 'debug_bytes': 0, 'reason': 'starting'}
         self.add_on_set_parameters_callback(self.on_parameters)
+        self.command_ms = []            # frame callback to /cmd_vel published, this second
         self.debug_slot = queue.Queue(maxsize=1)    # the newest frame's step; older ones dropped
         self.debug_thread = threading.Thread(target=self.debug_loop, name='debug images',
                                              daemon=True)
@@ -299,6 +300,7 @@ class ColorFollowerNode(Node):
         """Decode, step the follower, publish its command and (if watched) the debug images."""
         if self.starting or self.duplicate is not None:
             return
+        arrived = time.perf_counter()
         self.watchdog.frame(time.monotonic())
         self._stopped_for_timeout = False
         self.counts['frames'] += 1
@@ -319,6 +321,7 @@ class ColorFollowerNode(Node):
             if not (math.isfinite(cmd.linear_x) and math.isfinite(cmd.angular_z)):
                 cmd = STOP                  # Command cannot be NaN; kept as a last line of defence
             self.publish(cmd)
+            self.command_ms.append(1000 * (time.perf_counter() - arrived))
             self.hand_to_debug(step, msg.header)
         except Exception as exc:  # noqa: B902 - any error must end in a stop, not a dead node
             self.failed('the frame callback', exc)
@@ -348,10 +351,15 @@ class ColorFollowerNode(Node):
         try:
             status = dict(self.counts, target_color=self.follower.config.target_color,
                           node=self.get_fully_qualified_name(), instance=list(self.instance),
-                          policy=self.policy_info)
+                          policy=self.policy_info, command_ms=self.command_times())
             self.status_pub.publish(String(data=json.dumps(status)))
         except Exception as exc:  # noqa: B902
             self.failed('the status timer', exc)
+
+    def command_times(self):
+        """Return median and max ms from frame to published command since the last status."""
+        ms, self.command_ms = sorted(self.command_ms), []
+        return {'n': len(ms), 'p50': ms[len(ms) // 2], 'max': ms[-1]} if ms else {'n': 0}
 
     def on_peer_status(self, msg):
         """Note an older live follower of this node's name: this one must then stop driving."""
