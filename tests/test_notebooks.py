@@ -11,6 +11,7 @@ from pathlib import Path
 
 import cv2
 import nbformat
+import notebook_text
 import numpy as np
 import pytest
 from nbclient import NotebookClient
@@ -165,6 +166,10 @@ def test_notebook_runs_headless(path, tmp_path, monkeypatch):
     monkeypatch.delenv("COLORLAB_LANG", raising=False)
     monkeypatch.setenv("JPY_SESSION_NAME", str(path))   # as JupyterLab tells a kernel its notebook
     nb = nbformat.read(path, as_version=4)
+    own = notebook_text.code_words("\n".join(c.source for c in nb.cells if c.cell_type == "code"))
+    # two cells of the test's own around the lesson: figures record their text as they are drawn
+    nb.cells = [nbformat.v4.new_code_cell(notebook_text.SETUP), *nb.cells,
+                nbformat.v4.new_code_cell(notebook_text.DUMP)]
     client = NotebookClient(nb, timeout=240, kernel_name="python3",
                             resources={"metadata": {"path": str(tmp_path)}})
     times = []
@@ -172,8 +177,9 @@ def test_notebook_runs_headless(path, tmp_path, monkeypatch):
         for i, cell in enumerate(nb.cells):
             t = time.monotonic()
             client.execute_cell(cell, i)
-            if cell.cell_type == "code":
+            if cell.cell_type == "code" and 0 < i < len(nb.cells) - 1:
                 times.append(time.monotonic() - t)
+        client.set_widgets_metadata()
     CELL_TIMES[_id(path)] = times
     if "07" in path.stem:                       # a speed target: printed, not asserted (busy machines)
         print(f"{_id(path)}: slowest cell {max(times):.1f} s; cells " + " ".join(f"{t:.1f}" for t in times))
@@ -187,6 +193,55 @@ def test_notebook_runs_headless(path, tmp_path, monkeypatch):
     pictures = [o for c in nb.cells for o in c.get("outputs", []) if "image/png" in o.get("data", {})]
     if "plt." in path.read_text() or "show_images(" in path.read_text():
         assert pictures, "a lesson with plots showed none"
+    figs = notebook_text.figures(nb)
+    assert figs or not pictures, "the figures' text was not recorded"
+    _assert_figures_readable(figs)
+    if path.parent.name == "ko":                 # the kit's own words, in Korean
+        shown = [(t, own) for t in notebook_text.shown_text(nb)]
+        shown += [(t, set()) for f in figs for t in f["texts"]]          # a figure's words: all the kit's
+        english = [(line, ws) for t, mine in shown for line in t.splitlines()
+                   if (ws := notebook_text.english_words(line, ALLOWED_ENGLISH, mine))]
+        assert not english, "English the kit showed in a Korean lesson:\n" + "\n".join(
+            f"  {sorted(set(ws))} in {line.strip()[:160]!r}" for line, ws in english[:25])
+    KOREAN_OUTPUT[_id(path)] = text
+
+
+# Words that stay English in a Korean lesson: identifiers of the library, OpenCV, ROS and Python,
+# units and the names of colour spaces. Anything else English that a Korean run shows fails.
+ALLOWED_ENGLISH = {
+    "BGR", "RGB", "HSV", "OpenCV", "NumPy", "ROS", "px", "rad", "ms", "MB", "KB", "Hz", "OR", "IoU",
+    "True", "False", "None", "ValueError", "AssertionError", "HSVRange", "FollowerConfig", "ok",
+    "uint8", "dtype", "shape", "cv2", "np", "cl", "rgb8", "bgr8", "min_area", "stop_area",
+    "red", "orange", "green", "blue", "yellow", "purple", "custom", "both", "auto", "always", "never",
+    "none", "horizontal", "vertical", "gain", "bbox", "centroid", "contour", "moments", "inRange",
+    "Fast", "DDS", "RMW_IMPLEMENTATION", "ROS_DOMAIN_ID", "Humble", "TurtleBot3", "Linux", "PC",
+    "export", "unset", "ros2", "run", "color_follower", "color_follower_node", "params", "yaml",
+    "file", "bag", "SHM", "UDP", "cv_bridge", "rclpy", "pip", "apt", "numpy", "participant",
+    "pos", "hit", "err", "neg", "FP", "group", "tag", "all", "real", "synthetic", "misses",
+    "frames", "args", "ros", "FASTRTPS_DEFAULT_PROFILES_FILE", "XML", "Ctrl-S",
+}
+ALLOWED_ENGLISH |= {"msg", "kernel", "colorlab", "pkg", "prefix", "launch", "color", "source"}
+ALLOWED_ENGLISH |= {t for s in __import__("colorlab.world.data", fromlist=["load_samples"]).load_samples()
+                    for t in s.tags}               # the samples' tags, as evaluate's table names them
+KOREAN_OUTPUT: dict[str, str] = {}
+
+
+def _overlap(a, b, slack=1.0) -> bool:
+    return a[0] < b[2] - slack and b[0] < a[2] - slack and a[1] < b[3] - slack and b[1] < a[3] - slack
+
+
+def _assert_figures_readable(figs) -> None:
+    """No two tick labels of one axis overlap; a figure saved as it is (an animation's frame) keeps
+    its axis labels and titles inside the picture."""
+    for n, f in enumerate(figs):
+        for axis in f.get("axes", []):
+            ticks = axis["ticks"]
+            clash = [(a, b) for i, a in enumerate(ticks) for b in ticks[i + 1:] if _overlap(a, b)]
+            assert not clash, f"figure {n}: {axis['axis']} tick labels overlap: {clash[:2]} {f['texts'][:6]}"
+        if not f["tight"] and "size" in f:
+            w, h = f["size"]
+            cut = [b for b in f.get("labels", []) if b[0] < -1 or b[1] < -1 or b[2] > w + 1 or b[3] > h + 1]
+            assert not cut, f"figure {n}: a label is cut off at the edge: {cut} ({f['texts'][:6]})"
 
 
 # --- what the text says about the pictures -----------------------------------------------------
@@ -269,6 +324,75 @@ def test_01_the_tuner_states_the_mask_share_and_the_floor_floods_past_hue_15():
     assert cl.to_hsv(dim.image)[y, x][2] < 80                  # "the ball's centre has V about 50"
 
 
+def test_01_the_pixel_reading_follows_the_sliders_and_the_image():
+    """A clicked pixel's 'inside/outside' is re-read whenever the range or the image changes."""
+    from colorlab.classroom import widgets
+
+    samples = {n: _sample(n).image for n in ("basic_orange", "light_dim_red")}
+    tuner = widgets.HSVTuner(samples, "red")
+    tuner.read_pixel(320, 420)                                 # the wooden floor
+    assert "outside the range" in tuner.pixel.value
+    tuner.h_hi.value = 17                                      # the floor floods in
+    mask, _, _ = widgets.tuner_views(samples["basic_orange"], tuner.range)
+    assert mask[420, 320] == 255 and "inside the range" in tuner.pixel.value
+    x, y = (int(v) for v in _sample("light_dim_red").targets[0]["centroid"])
+    tuner.read_pixel(x, y)
+    tuner.preset.value = "orange"
+    tuner.choice.value = "light_dim_red"
+    mask, _, _ = widgets.tuner_views(samples["light_dim_red"], tuner.range)
+    assert mask[y, x] == 0 and "outside the range" in tuner.pixel.value
+    h, s_, v = (int(c) for c in cl.to_hsv(samples["light_dim_red"])[y, x])
+    assert f"HSV ({h}, {s_}, {v})" in tuner.pixel.value       # the new image's pixel, not the old one's
+
+
+def test_01_the_printed_area_is_the_outline_s_and_the_text_says_why_it_can_exceed_the_mask():
+    from colorlab.classroom import widgets
+
+    orange = _sample("basic_orange").image
+    mask, _, blob = widgets.tuner_views(orange, cl.HSVRange((170, 100, 80), (17, 255, 255)))
+    filled = np.zeros_like(mask)
+    cv2.drawContours(filled, [blob.contour], -1, 255, -1)
+    assert blob.area > np.count_nonzero(mask)                  # what cell 13 prints
+    assert np.count_nonzero(filled & ~mask) > 1000             # because the outline holds holes
+    assert "area inside the largest outline" in "".join(_code(NOTEBOOKS[1]))
+    assert "holes included" in "".join(_md(NOTEBOOKS[1])) and "구멍도 포함" in "".join(_md(KOREAN[1]))
+
+
+def test_02_the_sample_holds_a_red_ball_and_an_orange_one_in_neither_band():
+    import re as _re
+
+    code = "".join(_code(NOTEBOOKS[2]))
+    name = _re.search(r's\.name == "(\w+)"', code).group(1)
+    s = _sample(name)
+    objects = {o["color"]: o for o in s.annotation["objects"]}
+    assert set(objects) == {"red", "orange"}
+    hsv = cl.to_hsv(s.image)
+    low = cv2.inRange(hsv, np.array([0, 100, 80]), np.array([10, 255, 255]))
+    high = cv2.inRange(hsv, np.array([170, 100, 80]), np.array([180, 255, 255]))
+    both = cv2.bitwise_or(low, high)
+
+    def share(mask, o):
+        x, y, w, h = o["bbox"]
+        return np.count_nonzero(mask[y:y + h, x:x + w]) / o["area"]
+
+    assert share(both, objects["red"]) > 0.8
+    assert share(low, objects["orange"]) < 0.02 and share(high, objects["orange"]) < 0.02
+    assert share(cl.color_mask(hsv, "orange"), objects["orange"]) > 0.8
+
+
+def test_07_the_animation_page_fetches_nothing_and_speaks_the_notebook_s_language():
+    from colorlab.classroom import plots
+    from colorlab.world.sim import Scenario, simulate
+
+    r = simulate(cl.FollowerConfig(), Scenario("red", 1.0, 15.0), duration_s=1.0, keep_frames=10,
+                 render_scale=0.25, frame_rate_hz=15.0, stop_when_settled=False)
+    html = plots.animation_html(r, fps=5)
+    assert not re.search(r"(href|src)=[\"']?(https?:)?//", html), "the page asks the network for something"
+    assert "font-awesome" not in html and 'class="fa ' not in html and "&#9654;" in html
+    ko = plots.offline_player(html, "ko")
+    assert 'title="재생"' in ko and ">한 번</label>" in ko
+
+
 def test_01_clicking_a_pixel_reads_its_hsv():
     from colorlab.classroom import widgets
 
@@ -347,9 +471,19 @@ def test_08_a_calibrator_box_that_misses_redraws_and_refuses_to_write(tmp_path):
     from colorlab.world.data import load_samples
 
     first = load_samples(tags="basic", color="green")[0]
+    assert "cal.y.value = 40\n" in "".join(_code(NOTEBOOKS[8]))
+    assert "`cal.y.value = 40`" in "".join(_md(NOTEBOOKS[8]))
     cal = widgets.Calibrator(first.image, [first.image], box=tuple(first.targets[0]["bbox"]))
     good_frame = cal.frame_view.value
-    cal.y.value = 400                                       # onto the grey wall
+    cal.y.value = 40                                        # onto the grey wall
+    x, y, w, h = cal.box
+    hsv = cl.to_hsv(first.image)
+    wall = hsv[5:30].reshape(-1, 3)                          # the top rows: the wall behind
+    boxed = hsv[y:y + h, x:x + w].reshape(-1, 3)
+    floor_row = next(r for r in range(480) if abs(int(hsv[r, 5, 2]) - int(np.median(wall[:, 2]))) > 30)
+    assert y + h < floor_row, "the box reaches below the wall"
+    assert np.median(boxed[:, 1]) < 30 and abs(np.median(boxed[:, 2]) - np.median(wall[:, 2])) < 10
+    assert "<" not in cal.note_text and "보정할" not in cal.note_text
     assert cal.range is None and "cannot calibrate" in cal.note.value
     assert cal.frame_view.value != good_frame, "the preview froze"
     with pytest.raises(ValueError, match="move the box onto the object"):

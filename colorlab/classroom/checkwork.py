@@ -15,9 +15,9 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from .hints import hint
-from .lang import notebook_lang, say
+from .lang import notebook_lang, tr
 
-__all__ = ["CellResult", "check_my_work", "check_notebook", "unsaved_functions"]
+__all__ = ["CellResult", "Report", "check_my_work", "check_notebook", "unsaved_functions"]
 
 
 @dataclass(frozen=True)
@@ -98,7 +98,15 @@ def _history() -> list[str]:
     return [h for h in ip.history_manager.input_hist_raw if h]
 
 
-def check_my_work(path: str | Path, history: list[str] | None = None) -> list[CellResult] | None:
+class Report(list):
+    """check_my_work's results: a list of CellResult that shows nothing of its own in a notebook
+    (the printed lines are the report; no `Out[]` list under them)."""
+
+    def _ipython_display_(self) -> None:
+        return None
+
+
+def check_my_work(path: str | Path, history: list[str] | None = None) -> Report | None:
     """Print pass/fail for each visible test of this notebook, with a hint for each failure.
 
     Refuses (returns None and says why) when a function was run in this kernel but the file on
@@ -109,39 +117,31 @@ def check_my_work(path: str | Path, history: list[str] | None = None) -> list[Ce
     p = Path(path)
     lang = notebook_lang(p) if p.exists() else "en"
     if not p.exists():
-        print(say(f"{p}: no such notebook here. Run check_my_work with this notebook's file name.",
-                  f"{p}: 이 폴더에 그런 노트북이 없습니다. 지금 노트북의 "
-                  "파일 이름으로 check_my_work를 실행하십시오.",
-                  lang))
+        print(tr("{path}: no such notebook here. Run check_my_work with this notebook's file name.",
+                 lang, path=p))
         return None
     unsaved = unsaved_functions(p, _history() if history is None else history)
     if unsaved:
         names = ", ".join(unsaved)
-        print(say(f"NOT CHECKED: {names} in this kernel differs from the saved file {p.name}. "
-                  "The check (and the grader) reads the saved file. Save the notebook (Ctrl-S, or "
-                  "File > Save Notebook), then run this cell again.",
-                  f"확인하지 않았습니다: 이 커널에서 실행한 {names}이(가) 저장된 파일 {p.name}과 다릅니다. "
-                  "확인과 채점은 저장된 파일을 읽습니다. 노트북을 저장한 "
-                  "뒤(Ctrl-S 또는 File > Save Notebook) "
-                  "이 셀을 다시 실행하십시오.", lang))
+        print(tr("NOT CHECKED: {names} in this kernel differs from the saved file {file}. The check (and "
+                 "the grader) reads the saved file. Save the notebook (Ctrl-S, or File > Save Notebook), "
+                 "then run this cell again.", lang, names=names, file=p.name))
         return None
-    print(say(f"Checking the saved {p.name} (what you hand in)...",
-              f"저장된 {p.name}(제출할 파일)을 확인합니다...", lang))
+    print(tr("Checking the saved {file} (what you hand in)...", lang, file=p.name))
     results = check_notebook(p)
     for r in results:
-        line = f"{'PASS' if r.passed else 'FAIL'}  {r.grade_id:<28} {r.points:g} pt  "
+        mark = tr("PASS" if r.passed else "FAIL", lang)
+        line = f"{mark:<4}  {r.grade_id:<28} {tr('{points:g} pt', lang, points=r.points)}  "
         if not r.passed:
-            line += r.message
             ename, _, evalue = r.message.partition(": ")
+            line += f"{ename}: {tr(evalue, lang)}" if evalue else tr(r.message, lang)
             tip = hint(ename, evalue, lang)
             if tip:
-                line += "\n      " + say("hint: ", "도움말: ", lang) + tip
+                line += "\n      " + tr("hint: ", lang) + tip
         print(line)
     got = sum(r.points for r in results if r.passed)
     total = sum(r.points for r in results)
     passed = sum(r.passed for r in results)
-    print(say(f"visible tests: {passed} of {len(results)} passed ({got:g} of {total:g} points; "
-              "hidden tests are graded later)",
-              f"공개 테스트 {len(results)}개 중 {passed}개 통과 ({total:g}점 중 {got:g}점, "
-              "숨은 테스트는 나중에 채점합니다)", lang))
-    return results
+    print(tr("visible tests: {passed} of {count} passed ({got:g} of {total:g} points; hidden tests are "
+             "graded later)", lang, passed=passed, count=len(results), got=got, total=total))
+    return Report(results)

@@ -1,68 +1,41 @@
-"""Which language the running notebook speaks, and the few words the kit's pictures and tools say.
+"""Which language the running notebook speaks, and every word the kit shows there, gettext-style.
 
 A notebook's language is in its metadata (`colorlab.lang`, written by colorlab.tools.i18n); a
 kernel started by JupyterLab knows its notebook's path from JPY_SESSION_NAME. COLORLAB_LANG
-overrides both. Code cells are the same in every language, so the pictures translate their
-labels here, at run time.
+overrides both. Code cells are the same in every language, so the kit translates what it shows
+at run time: the English text (a `str.format` template) is the message id, and each language's
+catalogue (colorlab.classroom.ko for Korean) maps it to that language's template.
+
+    tr("stopped")                                   # a label
+    tr("{n} of {total} passed", n=2, total=3)       # a template, formatted after translation
+    tr(str(exc))                                    # a message the pipeline already formatted
+
+The last form matches the finished English text against the catalogue's templates, so the
+pipeline (which the robot runs and cannot import this) keeps its plain English messages.
+A Korean template may put a particle pair after a value, `{name}{이/가}`: `josa` picks the one
+that fits the value's last sound.
 """
 
 from __future__ import annotations
 
 import json
 import os
+import re
+import string
 from functools import lru_cache
 from pathlib import Path
+from typing import Any
 
 LANGUAGES = ("en", "ko")
 
-# English label -> Korean, for the titles and axes the kit's plots and tools draw.
-KO: dict[str, str] = {
-    "BGR shown as RGB (wrong)": "BGR을 RGB로 보여 줌 (틀림)",
-    "converted to RGB (right)": "RGB로 변환함 (맞음)",
-    "read as rgb8 (right)": "rgb8로 읽음 (맞음)",
-    "read as bgr8 (red turns blue)": "bgr8로 읽음 (빨강이 파랑으로)",
-    "cv_bridge way: imgmsg_to_cv2(msg, 'bgr8')": "cv_bridge 방식: imgmsg_to_cv2(msg, 'bgr8')",
-    "kit way: cl.image_from_msg(msg)": "kit 방식: cl.image_from_msg(msg)",
-    "hue 0-10": "색상 0-10",
-    "hue 170-180": "색상 170-180",
-    "OR of both": "두 마스크의 OR",
-    "red preset": "red 프리셋",
-    "orange preset": "orange 프리셋",
-    "raw mask: specks everywhere": "원본 마스크: 곳곳에 잡음",
-    "raw": "원본",
-    "eroded": "침식",
-    "dilated": "팽창",
-    "open": "열림 (침식 후 팽창)",
-    "close": "닫힘 (팽창 후 침식)",
-    "lecture: erode 1, dilate 2": "강의: 침식 1회, 팽창 2회",
-    "contour, bbox and centroid": "윤곽선, 외접 사각형, 중심점",
-    "zoomed: red dot = centroid, green cross = bbox centre":
-        "확대: 빨간 점 = 중심점, 초록 십자 = 사각형 중심",
-    "OpenCV hue (0-179)": "OpenCV 색상 H (0-179)",
-    "deadband": "허용 오차 구간",
-    "robot path": "로봇 경로",
-    "ball": "공",
-    "end": "끝",
-    "y (m, left is +)": "y (m, 왼쪽이 +)",
-    "x (m, forward)": "x (m, 앞쪽)",
-    "y (m)": "y (m)",
-    "x (m)": "x (m)",
-    "command": "명령",
-    "angular.z commanded": "angular.z 명령",
-    "linear.x commanded": "linear.x 명령",
-    "actual": "실제",
-    "area (px)": "면적 (px)",
-    "time (s)": "시간 (s)",
-    "error_x (px)": "error_x (px)",
-    "distance (m)": "거리 (m)",
-    "measured (sample images)": "측정값 (샘플 이미지)",
-    "linear.x (m/s)": "linear.x (m/s)",
-    "area": "면적",
-    "stopped": "정지",
-    "collided": "충돌",
-    "final": "최종 거리",
-    "frame": "프레임",
-}
+
+def catalogue(lang: str) -> dict[str, str]:
+    """English template -> template in `lang` (empty for English: the ids are the English)."""
+    if lang == "ko":
+        from .ko import KO
+
+        return KO
+    return {}
 
 
 @lru_cache(maxsize=32)
@@ -91,16 +64,123 @@ def current() -> str:
     return "en"
 
 
-def label(text: str, lang: str | None = None) -> str:
-    """`text` in the current language, when the kit knows the words; else unchanged."""
-    if (lang or current()) == "ko":
-        return KO.get(text, text)
+# --- Korean particles -----------------------------------------------------------------------
+
+_PAIRS = {"이/가": ("이", "가"), "을/를": ("을", "를"), "은/는": ("은", "는"), "과/와": ("과", "와"),
+          "으로/로": ("으로", "로"), "이다/다": ("이다", "다")}
+_DIGIT_FINAL = {"0": "ㅇ", "1": "ㄹ", "3": "ㅁ", "6": "ㄱ", "7": "ㄹ", "8": "ㄹ"}   # 영 일 삼 육 칠 팔
+_LATIN_FINAL = {"l": "ㄹ", "m": "ㅁ", "n": "ㄴ"}        # as a Korean reads the word's last sound
+
+
+def _final(word: str) -> str:
+    """The final consonant of the word's last sound ('' for none, 'ㄹ' for rieul)."""
+    text = word.rstrip(" `'\")]*>.,")
+    if not text:
+        return ""
+    c = text[-1]
+    if "가" <= c <= "힣":
+        jong = (ord(c) - 0xAC00) % 28
+        return "" if jong == 0 else ("ㄹ" if jong == 8 else "ㅇ")
+    if c.isdigit():
+        return _DIGIT_FINAL.get(c, "")
+    return _LATIN_FINAL.get(c.lower(), "")
+
+
+def josa(word: str, pair: str) -> str:
+    """The particle of `pair` ('이/가', '을/를', '은/는', '과/와', '으로/로') that follows `word`."""
+    with_final, without = _PAIRS[pair]
+    final = _final(word)
+    if pair == "으로/로":
+        return without if final in ("", "ㄹ") else with_final
+    return with_final if final else without
+
+
+_FIELD = re.compile(r"\{(" + "|".join(re.escape(p) for p in _PAIRS) + r")\}|\{(\w*)(![rsa])?(:[^{}]*)?\}"
+                    r"|\{\{|\}\}")
+
+
+def _specs(template: str) -> dict[str, tuple[str | None, str]]:
+    """{field: (conversion, format spec)} of an English template."""
+    return {name: (conv and f"!{conv}", f":{spec}" if spec else "")
+            for _, name, spec, conv in string.Formatter().parse(template) if name}
+
+
+def _format(template: str, values: dict[str, Any], english: str = "") -> str:
+    """str.format with particle pairs: `{name}{이/가}` puts the particle that fits name's value.
+    A field written without a format spec takes the one the English template gives it."""
+    inherit = _specs(english) if english else {}
+    out: list[str] = []
+    pos = 0
+    for m in _FIELD.finditer(template):
+        out.append(template[pos:m.start()])
+        pos = m.end()
+        token = m.group(0)
+        if token in ("{{", "}}"):
+            out.append(token[0])
+        elif m.group(1):
+            out.append(josa("".join(out), m.group(1)))
+        else:
+            name = m.group(2)
+            value = values[name]
+            conv, spec = m.group(3), m.group(4)
+            if not conv and not spec and name in inherit:
+                conv, spec = inherit[name]
+            if conv:
+                value = {"!r": repr, "!s": str, "!a": ascii}[conv](value)
+            out.append(format(value, (spec or ":")[1:]))
+    out.append(template[pos:])
+    return "".join(out)
+
+
+# --- from a finished English message back to its template ----------------------------------
+
+@lru_cache(maxsize=8)
+def _patterns(lang: str) -> tuple[tuple[re.Pattern, str, str], ...]:
+    out = []
+    for en, translated in catalogue(lang).items():
+        if "{" not in en:
+            continue
+        regex, names = [], []
+        for literal, name, _spec, _conv in string.Formatter().parse(en):
+            regex.append(re.escape(literal))
+            if name is None:
+                continue
+            if name in names:
+                regex.append(f"(?P={name})")
+            else:
+                names.append(name)
+                regex.append(f"(?P<{name}>.+?)")
+        out.append((re.compile("".join(regex), re.S), en, translated))
+    # longer templates first: the more literal text a template has, the surer its match
+    return tuple(sorted(out, key=lambda t: -len(re.sub(r"\{[^{}]*\}", "", t[1]))))
+
+
+def _plain(template: str) -> str:
+    """A template whose values arrive already formatted: drop the format specs and conversions."""
+    return re.sub(r"\{(\w+)(![rsa])?(:[^{}]*)?\}", r"{\1}", template)
+
+
+def tr(text: Any, lang: str | None = None, /, **values: Any) -> str:
+    """`text` in the notebook's language: a label, a template formatted with `values`, or a
+    finished English message matched against the catalogue's templates; unknown text unchanged."""
+    lang = lang or current()
+    text = str(text)
+    table = catalogue(lang)
+    if values:
+        return _format(table.get(text, text), values, text)
+    if text in table:
+        return _format(table[text], {}) if "{" in table[text] else table[text]
+    if lang != "en":
+        for pattern, _en, translated in _patterns(lang):
+            m = pattern.fullmatch(text)
+            if m:
+                parts = {k: tr(v, lang) for k, v in m.groupdict().items()}
+                return _format(_plain(translated), parts)
     return text
 
 
-def say(en: str, ko: str, lang: str | None = None) -> str:
-    """Pick the sentence for the current language (messages written in both at the call site)."""
-    return ko if (lang or current()) == "ko" else en
+label = tr
+"""The lessons' name for `tr`: `label("deadband")`."""
 
 
-__all__ = ["KO", "LANGUAGES", "current", "label", "notebook_lang", "say"]
+__all__ = ["LANGUAGES", "catalogue", "current", "josa", "label", "notebook_lang", "tr"]

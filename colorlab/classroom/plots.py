@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import importlib.util
 import math
+import re
 import sys
 from collections.abc import Mapping, Sequence
 from pathlib import Path
@@ -16,7 +17,7 @@ from typing import Any
 import numpy as np
 
 from ..world.sim import SimResult
-from .lang import label as _tr
+from .lang import tr as _tr
 
 _FONT_READY = False
 
@@ -44,8 +45,8 @@ def korean_font() -> str | None:
     return "NanumGothic"
 
 __all__ = [
-    "animate", "animation_html", "format_metrics", "korean_font", "plot_path", "plot_signals", "plot_sweep",
-    "show_images", "summary_figure",
+    "animate", "animation_html", "format_metrics", "korean_font", "offline_player", "plot_path",
+    "plot_signals", "plot_sweep", "show_images", "summary_figure",
 ]
 
 
@@ -83,8 +84,9 @@ def plot_path(result: SimResult, ax=None):
     ax.invert_xaxis()                       # so left of the robot is left on the page
     ax.set_aspect("equal", adjustable="datalim")
     m = result.metrics
-    ax.set_title(f"{_tr('stopped')} {m.stopped}, {_tr('collided')} {m.collided}, "
-                 f"{_tr('final')} {m.final_distance_m:.2f} m")
+    ax.set_title(_tr("{stopped} {yes_no}, {collided} {hit}, {final} {distance:.2f} m",
+                     stopped=_tr("stopped"), yes_no=_yes_no(m.stopped), collided=_tr("collided"),
+                     hit=_yes_no(m.collided), final=_tr("final"), distance=m.final_distance_m))
     ax.legend(loc="lower right", fontsize="small")
     return ax
 
@@ -146,7 +148,8 @@ def animate(result: SimResult, fps: float = 10.0):
     frames = [f for f in result.log if f.image is not None]
     if not frames:
         raise ValueError("this run kept no frames: simulate(..., keep_frames=3) keeps every 3rd")
-    fig, (ax_cam, ax_top) = plt.subplots(1, 2, figsize=(9, 3.6))
+    # constrained layout keeps the status line and the map's labels inside the picture
+    fig, (ax_cam, ax_top) = plt.subplots(1, 2, figsize=(9, 4.0), layout="constrained")
     im = ax_cam.imshow(frames[0].image[:, :, ::-1])        # BGR -> RGB for matplotlib
     ax_cam.set_axis_off()
     p = result.path
@@ -169,24 +172,46 @@ def animate(result: SimResult, fps: float = 10.0):
     ax_top.legend(loc="lower right", fontsize="small")
     ax_top.set_xlabel(_tr("y (m)"))
     ax_top.set_ylabel(_tr("x (m)"))
-    title = ax_cam.set_title("")
+    title = fig.suptitle("", fontsize="medium")     # above both views: constrained layout makes room
 
     def update(i):
         f = frames[i]
         im.set_data(f.image[:, :, ::-1])
         dot.set_data([f.pose[1]], [f.pose[0]])
         tgt.set_data([f.target_xy[1]], [f.target_xy[0]])
-        title.set_text(f"t={f.t:.1f}s  {f.reason}  v={f.command.linear_x:.2f} w={f.command.angular_z:+.2f}")
+        title.set_text(_tr("t={t:.1f}s  {reason}  v={v:.2f} w={w:+.2f}", t=f.t, reason=_tr(f.reason),
+                           v=f.command.linear_x, w=f.command.angular_z))
         return im, dot, tgt, title
 
+    update(0)
     anim = FuncAnimation(fig, update, frames=len(frames), interval=1000 / fps, blit=False)
     plt.close(fig)
     return anim
 
 
+# matplotlib's player asks a CDN for font-awesome's icons: the kit draws them as plain characters
+_ICONS = {"fa-minus": "&minus;", "fa-fast-backward": "|&#9664;", "fa-step-backward": "&#9664;|",
+          "fa-play fa-flip-horizontal": "&#9664;", "fa-pause": "||", "fa-play": "&#9654;",
+          "fa-step-forward": "|&#9654;", "fa-fast-forward": "&#9654;|", "fa-plus": "+"}
+_PLAYER_WORDS = ("Decrease speed", "First frame", "Previous frame", "Play backwards", "Pause", "Play",
+                 "Next frame", "Last frame", "Increase speed", "Repetition mode", "Once", "Loop", "Reflect")
+
+
+def offline_player(html: str, lang: str | None = None) -> str:
+    """matplotlib's animation HTML with no request leaving the page (no icon font from a CDN)
+    and its buttons' words in the notebook's language."""
+    html = re.sub(r'<link[^>]*font-awesome[^>]*>', "", html)
+    html = re.sub(r'<i class="fa ([^"]+)"></i>', lambda m: _ICONS.get(m.group(1), ""), html)
+    for word in _PLAYER_WORDS:
+        html = re.sub(rf'(title="|aria-label="|>){re.escape(word)}("|</label>)',
+                      lambda m, w=word: f"{m.group(1)}{_tr(w, lang)}{m.group(2)}", html)
+    return html
+
+
 def animation_html(result: SimResult, fps: float = 10.0) -> str:
-    """The animation as self-contained HTML/JS (plays inline in JupyterLab, no ffmpeg needed)."""
-    return animate(result, fps).to_jshtml(fps=fps, default_mode="once")
+    """The animation as self-contained HTML/JS (plays inline in JupyterLab, no ffmpeg needed,
+    nothing fetched from the network)."""
+    return offline_player(animate(result, fps).to_jshtml(fps=fps, default_mode="once"))
 
 
 def plot_sweep(rows: Sequence[Mapping[str, Any]], x: str, y: str = "final_distance_m", ax=None):
@@ -197,6 +222,7 @@ def plot_sweep(rows: Sequence[Mapping[str, Any]], x: str, y: str = "final_distan
     xs = [r[x] for r in rows]
     ys = [np.nan if r[y] is None else float(r[y]) for r in rows]
     ax.plot(xs, ys, "o-")
+    ax.set_xticks(xs, [f"{v:,}" if isinstance(v, int) else f"{v:g}" for v in xs])   # the swept values only
     ax.set_xlabel(_tr(x))
     ax.set_ylabel(_tr(y))
     ax.grid(True, alpha=0.3)
@@ -226,24 +252,24 @@ def show_images(*images: np.ndarray, titles: Sequence[str] = (), width: float = 
 
 
 _METRIC_WORDS = {
-    "stopped": ("stopped", "정지"), "collided": ("collided", "충돌"),
-    "final_distance_m": ("final distance", "최종 거리"), "min_distance_m": ("closest", "최소 거리"),
-    "time_to_center_s": ("centred after", "중앙 정렬까지"), "oscillations": ("oscillations", "흔들림 횟수"),
-    "time_to_arrive_s": ("arrived after", "도착까지"), "duration_s": ("run length", "실행 시간"),
+    "stopped": "stopped", "collided": "collided", "final_distance_m": "final distance",
+    "min_distance_m": "closest", "time_to_center_s": "centred after", "oscillations": "oscillations",
+    "time_to_arrive_s": "arrived after", "duration_s": "run length",
 }
+
+
+def _yes_no(value: bool, lang: str | None = None) -> str:
+    return _tr("yes" if value else "no", lang)
 
 
 def format_metrics(metrics: Any, lang: str | None = None) -> str:
     """A run's metrics on one line, two decimals, units and words in the notebook's language."""
-    from .lang import current
-
-    ko = (lang or current()) == "ko"
     values = metrics.as_dict() if hasattr(metrics, "as_dict") else dict(metrics)
     parts = []
     for key, value in values.items():
-        words = _METRIC_WORDS.get(key, (key, key))[1 if ko else 0]
+        words = _tr(_METRIC_WORDS.get(key, key), lang)
         if isinstance(value, bool):
-            shown = ("예" if value else "아니오") if ko else ("yes" if value else "no")
+            shown = _yes_no(value, lang)
         elif value is None:
             shown = "-"
         elif isinstance(value, float):

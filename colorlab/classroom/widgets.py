@@ -7,6 +7,8 @@ benchmark call directly; the widgets only wire sliders to them.
 
 from __future__ import annotations
 
+import html
+import re
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 
@@ -17,7 +19,7 @@ from ..blobs import Blob, clean_mask, largest_blob
 from ..calibrate import range_from_roi
 from ..color import HUE_MAX, PRESETS, HSVRange, color_mask, to_hsv
 from ..config import FollowerConfig
-from .lang import say
+from .lang import tr
 
 __all__ = [
     "calibration_views", "Calibrator", "DISPLAY_WIDTH", "draw_blob", "HSVTuner", "hue_strip",
@@ -69,14 +71,14 @@ def pixel_readout(bgr: np.ndarray, x: int, y: int, rng: HSVRange | None = None,
     """What a click on pixel (x, y) tells: its B, G, R and its H, S, V, and whether rng keeps it."""
     h, w = bgr.shape[:2]
     if not (0 <= x < w and 0 <= y < h):
-        return say(f"({x}, {y}) is outside the {w}x{h} image", f"({x}, {y})는 {w}x{h} 이미지 밖입니다", lang)
+        return tr("({x}, {y}) is outside the {w}x{h} image", lang, x=x, y=y, w=w, h=h)
     b, g, r = (int(v) for v in bgr[y, x])
     hh, ss, vv = (int(v) for v in to_hsv(bgr[y:y + 1, x:x + 1])[0, 0])
     text = f"(x={x}, y={y}): BGR ({b}, {g}, {r}) → HSV ({hh}, {ss}, {vv})"
     if rng is not None:
         inside = rng.contains(hh, ss, vv)
-        text += say(" - inside the range" if inside else " - outside the range",
-                    " - 범위 안 (마스크에 흰색)" if inside else " - 범위 밖 (마스크에 검은색)", lang)
+        text += tr(" - inside the range (white in the mask)" if inside
+                   else " - outside the range (black in the mask)", lang)
     return text
 
 
@@ -127,14 +129,15 @@ def params_for(rng: HSVRange, base: FollowerConfig | None = None) -> FollowerCon
 def write_params(rng: HSVRange | None, path: str | Path, base: FollowerConfig | None = None) -> Path:
     """Write a params.yaml the node accepts: `ros2 run ... --ros-args --params-file PATH`."""
     if not isinstance(rng, HSVRange):
-        raise ValueError(say("no HSV range to write: the calibrator's box is not on the object "
-                             "(its note says why); move the box onto the object and run this cell again",
-                             "저장할 HSV 범위가 없습니다: 보정기의 "
-                             "상자가 물체 위에 있지 않습니다(안내 문구에 "
-                             "이유가 있습니다). 상자를 물체 위로 옮긴 뒤 이 셀을 다시 실행하십시오"))
+        raise ValueError(tr("no HSV range to write: the calibrator's box is not on the object (its note "
+                            "says why); move the box onto the object and run this cell again"))
     p = Path(path)
-    p.write_text("# Written by the colorlab calibrator. Hue is OpenCV's 0-179.\n"
-                 + params_for(rng, base).to_params_yaml())
+    lines = ["# Written by the colorlab calibrator. Hue is OpenCV's 0-179.",
+             *params_for(rng, base).to_params_yaml().splitlines()]
+    # the comments in the notebook's language (the node reads only the values)
+    p.write_text("\n".join(re.sub(r"^(\s*# )(.*)$", lambda m: m.group(1) + tr(m.group(2)), line)
+                           if line.lstrip().startswith("# ") else line for line in lines) + "\n",
+                 encoding="utf-8")
     return p
 
 
@@ -170,15 +173,17 @@ class HSVTuner:
                  min_area: float = 800) -> None:
         w = _widgets()
         if not images:
-            raise ValueError("HSVTuner needs at least one image")
+            raise ValueError(tr("HSVTuner needs at least one image"))
         self.images = dict(images)
         self.min_area = min_area
         rng = _range_of(color)
         self.last_blob: Blob | None = None
 
+        wide = {"description_width": "initial"}          # a Korean label is never cut short
+
         def slider(name, value, top, cls):
-            s = w.IntSlider(value=value, min=0, max=top, description=name, continuous_update=True,
-                            layout=w.Layout(width="420px"))
+            s = w.IntSlider(value=value, min=0, max=top, description=tr(name), continuous_update=True,
+                            layout=w.Layout(width="420px"), style=wide)
             s.add_class(cls)
             return s
 
@@ -189,22 +194,23 @@ class HSVTuner:
         self.v_lo = slider("val low", rng.lower[2], 255, "colorlab-v-lo")
         self.v_hi = slider("val high", rng.upper[2], 255, "colorlab-v-hi")
         self.sliders = [self.h_lo, self.h_hi, self.s_lo, self.s_hi, self.v_lo, self.v_hi]
-        self.choice = w.Dropdown(options=list(self.images), description="image")
-        self.preset = w.Dropdown(options=["(keep)", *PRESETS], description="preset")
-        self.upload = w.FileUpload(accept="image/*", multiple=False, description="upload")
+        self.choice = w.Dropdown(options=list(self.images), description=tr("image"), style=wide)
+        self.preset = w.Dropdown(options=[(tr("(keep)"), "(keep)"), *((p, p) for p in PRESETS)],
+                                 value="(keep)", description=tr("preset"), style=wide)
+        self.upload = w.FileUpload(accept="image/*", multiple=False, description=tr("upload"))
         self.note = w.HTML()
         self.strip = w.Image(format="png", layout=w.Layout(width="360px", height="18px"))
         self.frame_view = w.Image(format="jpeg")
         self.frame_view.add_class("colorlab-frame")
         self.mask_view = w.Image(format="png")
         self.mask_view.add_class("colorlab-mask")
-        self.copy_button = w.Button(description="copy as HSVRange", icon="copy")
+        self.copy_button = w.Button(description=tr("copy as HSVRange"), layout=w.Layout(width="auto"))
         self.copy_text = w.Text(layout=w.Layout(width="420px"))
         self.copy_text.add_class("colorlab-range")
-        self.pixel = w.HTML(say("Click the picture to read a pixel's HSV.",
-                                "사진을 클릭하면 그 픽셀의 HSV 값을 읽을 수 있습니다."))
+        self.pixel = w.HTML(tr("Click the picture to read a pixel's HSV."))
         self.pixel.add_class("colorlab-pixel")
         self._shown_scale = 1.0
+        self._clicked_at: tuple[int, int] | None = None   # the pixel whose reading is shown
         self._events = None
         try:                                  # clicks need ipyevents (the lab extra has it)
             from ipyevents import Event
@@ -238,30 +244,22 @@ class HSVTuner:
         self.mask_view.value = _encode(_small(mask), "png")
         self.strip.value = _encode(hue_strip(rng), "png")
         lo, hi = rng.lower[0], rng.upper[0]
-        wrap = say(f"<b>wraps through 0</b>: hue &ge; {lo} or &le; {hi}" if rng.wraps
-                   else f"hue {lo} to {hi}",
-                   f"<b>0을 지나 한 바퀴 돕니다 (wraps through 0)</b>: 색상 &ge; {lo} 또는 &le; {hi}"
-                   if rng.wraps else f"색상 {lo}~{hi}")
-        area = mask_note(mask)
-        found = (say(f"blob area {blob.area:,.0f} px, centroid ({blob.cx}, {blob.cy})",
-                     f"가장 큰 영역의 면적 {blob.area:,.0f} px, 중심점 ({blob.cx}, {blob.cy})") if blob
-                 else say(f"no blob of at least min_area={self.min_area:.0f} px",
-                          f"min_area={self.min_area:.0f} px 이상인 영역이 없습니다"))
+        wrap = (tr("<b>wraps through 0</b>: hue &ge; {lo} or &le; {hi}", lo=lo, hi=hi) if rng.wraps
+                else tr("hue {lo} to {hi}", lo=lo, hi=hi))
+        found = (tr("blob area {area:,.0f} px, centroid ({cx}, {cy})", area=blob.area, cx=blob.cx, cy=blob.cy)
+                 if blob else tr("no blob of at least min_area={min_area:.0f} px", min_area=self.min_area))
         flood = np.count_nonzero(mask) > 0.25 * mask.size
-        warn = say(" <b>More than a quarter of the frame is white: the floor or the wall has joined the "
-                   "mask; narrow the range.</b>",
-                   " <b>화면의 4분의 1 이상이 흰색입니다: 바닥이나 "
-                   "벽이 마스크에 들어왔으니 범위를 좁히십시오.</b>"
-                   ) if flood else ""
-        self.note.value = say(f"OpenCV hue is 0-179. {wrap}. Mask (after noise removal): {area} "
-                              "of the frame. "
-                              f"{found}.{warn}",
-                              f"OpenCV의 색상(H)은 0-179입니다. {wrap}. "
-                              f"마스크(노이즈 제거 후): 화면의 {area}. "
-                              f"{found}.{warn}")
+        warn = tr(" <b>More than a quarter of the frame is white: the floor or the wall has joined the "
+                  "mask; narrow the range.</b>") if flood else ""
+        self.note.value = tr("OpenCV hue is 0-179. {wrap}. Mask (after noise removal): {area} of the frame. "
+                             "{found}.{warn}", wrap=wrap, area=mask_note(mask), found=found, warn=warn)
+        if self._clicked_at is not None:            # the reading follows the range and the image
+            self.pixel.value = pixel_readout(img, *self._clicked_at, rng)
 
     def read_pixel(self, x: int, y: int) -> str:
-        """Show (and return) the HSV of pixel (x, y) of the full-size current image."""
+        """Show (and return) the HSV of pixel (x, y) of the full-size current image; the reading
+        then follows every change of range, preset or image until another pixel is read."""
+        self._clicked_at = (x, y)
         self.pixel.value = pixel_readout(self.images[self.choice.value], x, y, self.range)
         return self.pixel.value
 
@@ -292,7 +290,7 @@ class HSVTuner:
         f = files[0]
         img = cv2.imdecode(np.frombuffer(bytes(f["content"]), np.uint8), cv2.IMREAD_COLOR)
         if img is None:
-            self.note.value = f"<b>{f['name']}</b>: not an image OpenCV can read"
+            self.note.value = tr("<b>{name}</b>: not an image OpenCV can read", name=f["name"])
             return
         self.images[f["name"]] = img
         self.choice.options = list(self.images)
@@ -324,13 +322,15 @@ class Calibrator:
         self.others = list(others)
         h, wd = image.shape[:2]
         x, y, bw, bh = box or (wd // 3, h // 3, wd // 3, h // 3)
-        self.x = w.IntSlider(value=x, min=0, max=wd - 2, description="box x")
-        self.y = w.IntSlider(value=y, min=0, max=h - 2, description="box y")
-        self.w = w.IntSlider(value=bw, min=2, max=wd, description="box w")
-        self.h = w.IntSlider(value=bh, min=2, max=h, description="box h")
-        self.other = w.IntSlider(value=0, min=0, max=max(0, len(self.others) - 1), description="other frame")
-        self.path = w.Text(value=str(path), description="params.yaml")
-        self.save = w.Button(description="write params.yaml", icon="save")
+        wide = {"description_width": "initial"}          # a Korean label is never cut short
+        self.x = w.IntSlider(value=x, min=0, max=wd - 2, description=tr("box x"), style=wide)
+        self.y = w.IntSlider(value=y, min=0, max=h - 2, description=tr("box y"), style=wide)
+        self.w = w.IntSlider(value=bw, min=2, max=wd, description=tr("box w"), style=wide)
+        self.h = w.IntSlider(value=bh, min=2, max=h, description=tr("box h"), style=wide)
+        self.other = w.IntSlider(value=0, min=0, max=max(0, len(self.others) - 1),
+                                 description=tr("other frame"), style=wide)
+        self.path = w.Text(value=str(path), description=tr("file"), style=wide)
+        self.save = w.Button(description=tr("write params.yaml"), layout=w.Layout(width="auto"))
         self.frame_view = w.Image(format="jpeg")
         self.mask_view = w.Image(format="png")
         self.note = w.HTML()
@@ -339,6 +339,11 @@ class Calibrator:
             s.observe(lambda _: self.update(), names="value")
         self.save.on_click(lambda _: self._save())
         self.update()
+
+    @property
+    def note_text(self) -> str:
+        """The note as a person reads it (no HTML tags), for print()."""
+        return html.unescape(re.sub(r"<[^>]+>", "", self.note.value))
 
     @property
     def box(self) -> tuple[int, int, int, int]:
@@ -355,23 +360,23 @@ class Calibrator:
             cv2.rectangle(shown, (x, y), (x + bw, y + bh), (0, 0, 255), 2)
             self.frame_view.value = _encode(_small(shown))
             self.mask_view.value = _encode(_small(np.zeros(self.image.shape[:2], np.uint8)), "png")
-            self.note.value = say(f"<b>cannot calibrate:</b> {exc}. Move the box onto the object.",
-                                  f"<b>보정할 수 없습니다:</b> {exc}. 상자를 물체 위로 옮기십시오.")
+            self.note.value = tr("<b>cannot calibrate:</b> {reason}. Move the box onto the object.",
+                                 reason=tr(str(exc)))
             return
         self.range = rng
         self.frame_view.value = _encode(_small(shown))
         if masks:
             self.mask_view.value = _encode(_small(masks[self.other.value]), "png")
-        self.note.value = f"range: <code>HSVRange({rng.lower}, {rng.upper})</code>" + (
-            " (wraps through hue 0)" if rng.wraps else "")
+        self.note.value = tr("range: <code>{range}</code>", range=f"HSVRange({rng.lower}, {rng.upper})") + (
+            tr(" (wraps through hue 0)") if rng.wraps else "")
 
     def _save(self) -> None:
         if self.range is None:
-            self.note.value = "no range to write: fix the box first"
+            self.note.value = tr("no range to write: move the box onto the object first")
             return
         p = write_params(self.range, self.path.value)
-        self.note.value = f"wrote <code>{p}</code>: ros2 run color_follower color_follower_node " \
-                          f"--ros-args --params-file {p}"
+        self.note.value = tr("wrote <code>{path}</code>: ros2 run color_follower color_follower_node "
+                             "--ros-args --params-file {path}", path=p)
 
     def show(self):
         w = _widgets()
@@ -392,8 +397,9 @@ class SimPlayer:
         w = _widgets()
         self.frames = [f for f in result.log if f.image is not None]
         if not self.frames:
-            raise ValueError("this run kept no frames: simulate(..., keep_frames=3)")
-        self.slider = w.IntSlider(value=0, min=0, max=len(self.frames) - 1, description="frame")
+            raise ValueError(tr("this run kept no frames: simulate(..., keep_frames=3)"))
+        self.slider = w.IntSlider(value=0, min=0, max=len(self.frames) - 1, description=tr("frame"),
+                                  style={"description_width": "initial"})
         self.play = w.Play(value=0, min=0, max=len(self.frames) - 1, interval=100)
         w.jslink((self.play, "value"), (self.slider, "value"))
         self.view = w.Image(format="jpeg")
@@ -404,8 +410,9 @@ class SimPlayer:
     def update(self) -> None:
         f = self.frames[self.slider.value]
         self.view.value = _encode(f.image)
-        self.note.value = (f"t = {f.t:.2f} s, {f.reason}, linear.x {f.command.linear_x:.2f} m/s, "
-                           f"angular.z {f.command.angular_z:+.2f} rad/s, distance {f.distance_m:.2f} m")
+        self.note.value = tr("t = {t:.2f} s, {reason}, linear.x {linear:.2f} m/s, angular.z {angular:+.2f} "
+                             "rad/s, distance {distance:.2f} m", t=f.t, reason=tr(f.reason),
+                             linear=f.command.linear_x, angular=f.command.angular_z, distance=f.distance_m)
 
     def show(self):
         w = _widgets()

@@ -104,6 +104,7 @@ def cmd_bench(args: argparse.Namespace) -> int:
 
 
 def cmd_evaluate(args: argparse.Namespace) -> int:
+    from ..classroom.lang import tr
     from ..world.data import load_samples
     from .evaluate import evaluate, format_table, summarize
 
@@ -113,13 +114,13 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
     cfg = FollowerConfig.from_mapping(dict(args.param or []))
     outcomes = evaluate(samples, cfg)
     for by in args.by:
-        print(format_table(summarize(outcomes, by), f"by {by} ({len(samples)} samples)"))
+        print(format_table(summarize(outcomes, by), tr("by {by} ({n} samples)", by=by, n=len(samples))))
         print()
     if args.misses:
         for o in outcomes:
             if (o.negative and o.found) or (not o.negative and not o.hit):
-                what = "negative, found something" if o.negative else "target missed"
-                print(f"miss: {o.name} ({o.color}, {what})")
+                what = tr("negative, found something" if o.negative else "target missed")
+                print(tr("miss: {name} ({color}, {what})", name=o.name, color=o.color, what=what))
     return 0
 
 

@@ -13,6 +13,7 @@ import xml.etree.ElementTree as ET
 from collections.abc import Mapping
 from dataclasses import dataclass
 
+from ..classroom.lang import tr
 from ..config import CAMERA_TOPIC
 
 __all__ = [
@@ -28,9 +29,11 @@ class Check:
     detail: str
     fix: str = ""
 
-    def line(self) -> str:
-        mark = "ok  " if self.ok else "FIX "
-        return f"[{mark}] {self.name}: {self.detail}" + (f"\n       -> {self.fix}" if self.fix else "")
+    def line(self, lang: str | None = None) -> str:
+        """`[ok  ] name: detail` (and `-> fix`), in the notebook's language when run in one."""
+        mark = tr("ok" if self.ok else "FIX", lang)
+        fix = f"\n       -> {tr(self.fix, lang)}" if self.fix else ""
+        return f"[{mark:<4}] {tr(self.name, lang)}: {tr(self.detail, lang)}{fix}"
 
 
 def check_domain(env: Mapping[str, str]) -> Check:

@@ -6,6 +6,7 @@ from collections import Counter
 from dataclasses import dataclass
 from pathlib import Path
 
+from ..classroom.lang import tr
 from ..config import CAMERA_TOPIC, FollowerConfig
 from ..follower import Follower
 from ..world.data import frames_from_bag
@@ -41,24 +42,30 @@ def replay(path: str | Path, config: FollowerConfig | None = None,
 
 
 def summary(rows: list[ReplayRow]) -> str:
+    """One line: how many frames, how often each reason, the range of angular.z (in the
+    notebook's language)."""
     reasons = Counter(r.reason for r in rows)
     turning = [r.angular_z for r in rows if r.angular_z]
-    return (f"{len(rows)} frames over {rows[-1].t:.1f} s; "
-            + ", ".join(f"{k}: {v}" for k, v in reasons.most_common())
-            + (f"; angular.z from {min(turning):+.2f} to {max(turning):+.2f} rad/s" if turning else ""))
+    return (tr("{n} frames over {t:.1f} s", n=len(rows), t=rows[-1].t) + "; "
+            + ", ".join(f"{tr(k)}: {v}" for k, v in reasons.most_common())
+            + (tr("; angular.z from {lo:+.2f} to {hi:+.2f} rad/s", lo=min(turning), hi=max(turning))
+               if turning else ""))
 
 
 def plot(rows: list[ReplayRow], ax=None):
     """Commanded linear.x and angular.z against bag time."""
     import matplotlib.pyplot as plt
 
+    from ..classroom.plots import korean_font
+
+    korean_font()                   # the title and axis speak the notebook's language
     if ax is None:
         _, ax = plt.subplots(figsize=(7, 3))
     t = [r.t for r in rows]
     ax.step(t, [r.angular_z for r in rows], where="post", label="angular.z (rad/s)")
     ax.step(t, [r.linear_x for r in rows], where="post", label="linear.x (m/s)")
     ax.axhline(0, color="0.7", lw=0.8)
-    ax.set_xlabel("bag time (s)")
-    ax.set_title("what the robot would have commanded")
+    ax.set_xlabel(tr("bag time (s)"))
+    ax.set_title(tr("what the robot would have commanded"))
     ax.legend(fontsize="small")
     return ax

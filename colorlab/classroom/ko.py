@@ -1,0 +1,387 @@
+"""The Korean catalogue: every English text the kit shows in a notebook, and its Korean.
+
+Keys are the English message ids exactly as the code passes them to `lang.tr` (str.format
+templates); values are Korean templates with the same fields, in 합니다체 for sentences and the
+lecture's terms. `{name}{이/가}` after a field picks the particle that fits its value
+(`lang.josa`). tests/test_i18n_catalogue.py checks that every id the code uses is here, that the
+fields match, and that a Korean run of every lesson shows no English the kit wrote.
+"""
+
+from __future__ import annotations
+
+__all__ = ["KO"]
+
+KO: dict[str, str] = {
+    # --- figure titles and axes: lessons 00-04 --------------------------------------------
+    "BGR shown as RGB (wrong)": "BGR을 RGB로 보여 줌 (틀림)",
+    "converted to RGB (right)": "RGB로 변환함 (맞음)",
+    "read as rgb8 (right)": "rgb8로 읽음 (맞음)",
+    "read as bgr8 (red turns blue)": "bgr8로 읽음 (빨강이 파랑으로)",
+    "cv_bridge way: imgmsg_to_cv2(msg, 'bgr8')": "cv_bridge 방식: imgmsg_to_cv2(msg, 'bgr8')",
+    "kit way: cl.image_from_msg(msg)": "키트 방식: cl.image_from_msg(msg)",
+    "dim": "어두운 조명",
+    "normal": "보통 조명",
+    "bright": "밝은 조명",
+    "hue 0-10": "색상 0-10",
+    "hue 170-180": "색상 170-180",
+    "OR of both": "두 마스크의 OR",
+    "red preset": "red 프리셋",
+    "orange preset": "orange 프리셋",
+    "raw mask: specks everywhere": "원본 마스크: 곳곳에 잡음",
+    "raw": "원본",
+    "eroded": "침식",
+    "dilated": "팽창",
+    "open": "열림 (침식 후 팽창)",
+    "close": "닫힘 (팽창 후 침식)",
+    "lecture: erode 1, dilate 2": "강의: 침식 1회, 팽창 2회",
+    "occluded ball": "일부가 가려진 공",
+    "mask": "마스크",
+    "contour, bbox and centroid": "윤곽선, 외접 사각형, 중심점",
+    "zoomed: red dot = centroid, green cross = bbox centre":
+        "확대: 빨간 점 = 중심점, 초록 십자 = 사각형 중심",
+    "OpenCV hue (0-179)": "OpenCV 색상 H (0-179)",
+    # --- lesson 01's printed lines -----------------------------------------------------------
+    "{light:>6}: BGR {bgr}   HSV {hsv}": "{light}: BGR {bgr}   HSV {hsv}",
+    "hue high {hue_high}: mask {mask}, area inside the largest outline {area:,.0f} px":
+        "색상 상한 {hue_high}: 마스크 {mask}, 가장 큰 윤곽선 안의 면적 {area} px",
+    # --- lessons 05-07: plots -----------------------------------------------------------------
+    "deadband": "불감대(허용 오차)",
+    "gain {gain}": "gain {gain}",
+    "robot path": "로봇 경로",
+    "ball": "공",
+    "end": "끝",
+    "y (m, left is +)": "y (m, 왼쪽이 +)",
+    "x (m, forward)": "x (m, 앞쪽)",
+    "y (m)": "y (m)",
+    "x (m)": "x (m)",
+    "command": "명령",
+    "angular.z commanded": "angular.z 명령",
+    "linear.x commanded": "linear.x 명령",
+    "actual": "실제 속도",
+    "area (px)": "면적 (px)",
+    "time (s)": "시간 (s)",
+    "error_x (px)": "error_x (px)",
+    "distance (m)": "거리 (m)",
+    "measured (sample images)": "측정값 (샘플 이미지)",
+    "linear.x (m/s)": "linear.x (m/s)",
+    "linear.x (m/s), offset": "linear.x (m/s), 세로로 띄움",
+    "area": "면적",
+    "stop_area (px)": "stop_area (px)",
+    "final_distance_m": "최종 거리 (m)",
+    "stopped": "정지",
+    "collided": "충돌",
+    "final": "최종 거리",
+    "frame": "프레임",
+    "yes": "예",
+    "no": "아니오",
+    "{stopped} {yes_no}, {collided} {hit}, {final} {distance:.2f} m":
+        "{stopped} {yes_no}, {collided} {hit}, {final} {distance} m",
+    "t={t:.1f}s  {reason}  v={v:.2f} w={w:+.2f}": "t={t}s  {reason}  v={v} w={w}",
+    # matplotlib's animation player (plots.offline_player)
+    "Decrease speed": "느리게",
+    "First frame": "첫 프레임",
+    "Previous frame": "이전 프레임",
+    "Play backwards": "거꾸로 재생",
+    "Pause": "일시 정지",
+    "Play": "재생",
+    "Next frame": "다음 프레임",
+    "Last frame": "마지막 프레임",
+    "Increase speed": "빠르게",
+    "Repetition mode": "반복 방식",
+    "Once": "한 번",
+    "Loop": "반복",
+    "Reflect": "왕복",
+    # --- metrics (plots.format_metrics) -------------------------------------------------------
+    "final distance": "최종 거리",
+    "closest": "최소 거리",
+    "centred after": "중앙 정렬까지",
+    "oscillations": "흔들림 횟수",
+    "arrived after": "도착까지",
+    "run length": "실행 시간",
+    # --- the follower's reasons (colorlab.follower.Reason, the simulator's timeout) -----------
+    "no target": "목표 없음",
+    "too small": "너무 작음",
+    "no centroid": "중심점 없음",
+    "tracking": "추적 중",
+    "arrived": "도착",
+    "frame timeout": "프레임 시간 초과",
+    "target taken": "목표를 치움",
+    "camera stalls": "카메라 멈춤",
+    "{name:>13}: stopped {stopped}  reasons after 2 s: {reasons}":
+        "{name}: 정지 {stopped}  2초 뒤의 이유: {reasons}",
+    "ball moving {v} m/s: target in view {seen:.0%} of frames; last: {last}; {metrics}":
+        "공이 {v} m/s로 움직일 때: 목표가 보인 프레임 {seen}; 마지막: {last}; {metrics}",
+    "blue config: {metrics}": "blue 설정: {metrics}",
+    "red config:  {reason}": "red 설정:  {reason}",
+    # --- lesson 06 ------------------------------------------------------------------------------
+    "{need:,.0f} px is more than half the {frame:,} px frame: the ball is too close to see whole; "
+    "choose a larger distance":
+        "{need} px는 화면 전체 {frame} px의 절반이 넘습니다: 공이 너무 가까워 전체가 보이지 "
+        "않으니 더 먼 거리를 고르십시오",
+    "{distance} m: ValueError: {err}": "{distance} m: ValueError: {err}",
+    "{distance} m from a 0.10 m-radius ball: stop_area {area:,.0f} px":
+        "반지름 0.10 m인 공에서 {distance} m: stop_area {area} px",
+    # --- the HSV tuner (widgets.HSVTuner) -------------------------------------------------------
+    "image": "이미지",
+    "preset": "프리셋",
+    "(keep)": "(그대로)",
+    "upload": "업로드",
+    "hue low": "색상 하한",
+    "hue high": "색상 상한",
+    "sat low": "채도 하한",
+    "sat high": "채도 상한",
+    "val low": "명도 하한",
+    "val high": "명도 상한",
+    "copy as HSVRange": "HSVRange로 복사",
+    "Click the picture to read a pixel's HSV.": "사진을 클릭하면 그 픽셀의 HSV 값을 읽을 수 있습니다.",
+    "<b>wraps through 0</b>: hue &ge; {lo} or &le; {hi}":
+        "<b>색상 0을 넘어 이어지는 범위</b>: 색상 &ge; {lo} 또는 &le; {hi}",
+    "hue {lo} to {hi}": "색상 {lo}~{hi}",
+    "blob area {area:,.0f} px, centroid ({cx}, {cy})": "가장 큰 영역의 면적 {area} px, 중심점 ({cx}, {cy})",
+    "no blob of at least min_area={min_area:.0f} px": "min_area={min_area} px 이상인 영역이 없습니다",
+    " <b>More than a quarter of the frame is white: the floor or the wall has joined the mask; "
+    "narrow the range.</b>":
+        " <b>화면의 4분의 1 이상이 흰색입니다: 바닥이나 벽이 마스크에 들어왔으니 범위를 좁히십시오.</b>",
+    "OpenCV hue is 0-179. {wrap}. Mask (after noise removal): {area} of the frame. {found}.{warn}":
+        "OpenCV의 색상(H)은 0-179입니다. {wrap}. 마스크(노이즈 제거 후): 화면의 {area}. {found}.{warn}",
+    "({x}, {y}) is outside the {w}x{h} image": "({x}, {y}){은/는} {w}x{h} 이미지 밖입니다",
+    " - inside the range (white in the mask)": " - 범위 안 (마스크에 흰색)",
+    " - outside the range (black in the mask)": " - 범위 밖 (마스크에 검은색)",
+    "<b>{name}</b>: not an image OpenCV can read": "<b>{name}</b>: OpenCV가 읽을 수 있는 이미지가 아닙니다",
+    "HSVTuner needs at least one image": "HSVTuner에는 이미지가 하나 이상 필요합니다",
+    # --- the calibrator (widgets.Calibrator, write_params) -------------------------------------
+    "box x": "상자 x",
+    "box y": "상자 y",
+    "box w": "상자 너비",
+    "box h": "상자 높이",
+    "other frame": "다른 프레임",
+    "file": "파일",
+    "write params.yaml": "params.yaml 저장",
+    "Written by the colorlab calibrator. Hue is OpenCV's 0-179.":
+        "colorlab 보정기가 쓴 파일입니다. 색상(H)은 OpenCV의 0-179입니다.",
+    "{description} (read at start); allowed: {allowed}":
+        "{description} (시작할 때만 읽음); 허용 값: {allowed}",
+    "{description}; allowed: {allowed}": "{description}; 허용 값: {allowed}",
+    "range: <code>{range}</code>": "범위: <code>{range}</code>",
+    " (wraps through hue 0)": " (색상 0을 넘어 이어지는 범위)",
+    "<b>cannot calibrate:</b> {reason}. Move the box onto the object.":
+        "<b>보정할 수 없습니다:</b> {reason}. 상자를 물체 위로 옮기십시오.",
+    "no range to write: move the box onto the object first":
+        "저장할 범위가 없습니다: 먼저 상자를 물체 위로 옮기십시오",
+    "wrote <code>{path}</code>: ros2 run color_follower color_follower_node --ros-args --params-file {path}":
+        "<code>{path}</code>{을/를} 저장했습니다. 로봇에서 실행하는 명령: "
+        "ros2 run color_follower color_follower_node --ros-args --params-file {path}",
+    "no HSV range to write: the calibrator's box is not on the object (its note says why); "
+    "move the box onto the object and run this cell again":
+        "저장할 HSV 범위가 없습니다: 보정기의 상자가 물체 위에 있지 않습니다(안내 문구에 이유가 "
+        "있습니다). 상자를 물체 위로 옮긴 뒤 이 셀을 다시 실행하십시오",
+    # colorlab.calibrate.range_from_roi's refusals
+    "the box's colors are no more common inside it than outside: draw the box tightly around the object":
+        "상자 안의 색이 상자 밖보다 더 많지 않습니다. 상자를 물체에 꼭 맞게 그리십시오",
+    "the box holds almost no saturated color (grey, white or black object?); "
+    "HSV thresholds cannot pick it out":
+        "상자 안에 채도가 높은 색이 거의 없습니다(회색, 흰색, 검은색 물체입니까?). "
+        "HSV 임계값으로는 골라낼 수 없습니다",
+    "box covers more than 90% of the image: there is no background to learn from":
+        "상자가 이미지의 90% 넘게 덮습니다: 배경을 배울 부분이 없습니다",
+    "box {box} has less than 2x2 pixels inside the {w}x{h} image":
+        "상자 {box}{은/는} {w}x{h} 이미지 안에 2x2 픽셀도 들어 있지 않습니다",
+    # --- the simulation player (widgets.SimPlayer) ---------------------------------------------
+    "t = {t:.2f} s, {reason}, linear.x {linear:.2f} m/s, angular.z {angular:+.2f} rad/s, "
+    "distance {distance:.2f} m":
+        "t = {t} s, {reason}, linear.x {linear} m/s, angular.z {angular} rad/s, 거리 {distance} m",
+    "this run kept no frames: simulate(..., keep_frames=3)":
+        "이 실행은 프레임을 남기지 않았습니다: simulate(..., keep_frames=3)",
+    # --- lesson 00: colorlab.rosimg's refusals ---------------------------------------------------
+    "image data is {size} bytes, expected step*height = {step}*{h} = {need}":
+        "이미지 데이터가 {size}바이트입니다. step*height = {step}*{h} = {need}바이트여야 합니다",
+    "top-left: {a}  bottom-right: {b}": "왼쪽 위: {a}  오른쪽 아래: {b}",
+    # --- lesson 02: `colorlab evaluate` (colorlab.tools.cli) ----------------------------------
+    "by {by} ({n} samples)": "{by}별 (샘플 {n}개)",
+    "negative, found something": "목표가 없는 샘플인데 무언가를 찾음",
+    "target missed": "목표를 놓침",
+    "miss: {name} ({color}, {what})": "놓침: {name} ({color}, {what})",
+    # --- lesson 08: the parameter table (colorlab.config) ---------------------------------------
+    "camera topic to follow": "따라갈 카메라 토픽",
+    "velocity command topic": "속도 명령 토픽",
+    "color preset to follow, or 'custom' for custom_hsv_*":
+        "따라갈 색 프리셋, custom_hsv_*를 쓰려면 'custom'",
+    "forward speed, m/s": "전진 속도, m/s",
+    "turn rate per pixel of error_x, rad/s/px": "error_x 1픽셀당 회전 속도, rad/s/px",
+    "smallest blob accepted as the target, px": "목표로 받아들이는 가장 작은 영역, px",
+    "stop when the target's area reaches this, px": "목표의 면적이 이 값에 이르면 정지, px",
+    "largest turn rate, rad/s": "가장 큰 회전 속도, rad/s",
+    "no turning while |error_x| is at most this, px": "|error_x|가 이 값 이하이면 회전하지 않음, px",
+    "lower (h, s, v) for target_color custom; hue 0-179":
+        "target_color가 custom일 때의 하한 (h, s, v); 색상 0-179",
+    "upper (h, s, v) for target_color custom; a lower h above it wraps":
+        "target_color가 custom일 때의 상한 (h, s, v); 하한 h가 더 크면 0을 넘어 이어지는 범위",
+    "flip before processing; 'both' is the lecture's 180-degree turn":
+        "처리 전에 뒤집기; 'both'는 강의의 180도 회전",
+    "1: angular.z = -gain*error_x as in the lecture; -1 reverses it":
+        "1: 강의처럼 angular.z = -gain*error_x; -1이면 반대",
+    "stop if no frame arrives for this long, s": "이 시간 동안 프레임이 없으면 정지, s",
+    "debug/mask images: auto = only while someone subscribes": "debug/mask 영상: auto = 구독자가 있을 때만",
+    "size of the debug/mask images relative to the frame": "프레임에 대한 debug/mask 영상의 크기 비율",
+    "after arriving, drive again only below stop_area*(1-this)":
+        "도착한 뒤에는 stop_area*(1-이 값)보다 작아져야 다시 출발",
+    "process frames at this fraction of full resolution": "원래 해상도의 이 비율로 줄여 처리",
+    "side of the square erode/dilate kernel, px": "침식/팽창에 쓰는 정사각형 커널의 한 변, px",
+    "erode passes": "침식 횟수",
+    "dilate passes": "팽창 횟수",
+    "one of {choices}": "{choices} 중 하나",
+    "three whole numbers (h 0-179, s 0-255, v 0-255)": "정수 세 개 (h 0-179, s 0-255, v 0-255)",
+    "a non-empty text": "비어 있지 않은 문자열",
+    "any value": "아무 값",
+    # --- lesson 08: preflight (colorlab.tools.preflight) ---------------------------------------
+    "not set (everyone on domain 0 sees everyone's robot)":
+        "설정되지 않았습니다 (도메인 0에서는 모두가 모든 로봇을 봅니다)",
+    "export ROS_DOMAIN_ID=30 (any 0-101, the same on the robot and the remote PC, a different one "
+    "per robot in a classroom)":
+        "export ROS_DOMAIN_ID=30 (0-101 중 아무 값, 로봇과 원격 PC에 같은 값, 강의실에서는 로봇마다 다른 값)",
+    "{raw} is not a number": "{raw}{은/는} 숫자가 아닙니다",
+    "{value} is outside 0-101, the range that is safe on Linux":
+        "{value}{은/는} Linux에서 안전한 범위 0-101을 벗어납니다",
+    "export ROS_DOMAIN_ID=30 (or any 0-101; 30 is TurtleBot3's guide)":
+        "export ROS_DOMAIN_ID=30 (또는 0-101 중 아무 값; 30은 TurtleBot3 가이드의 값)",
+    "not set: Humble's default, rmw_fastrtps_cpp": "설정되지 않았습니다: Humble의 기본값 rmw_fastrtps_cpp",
+    "optional: export RMW_IMPLEMENTATION=rmw_fastrtps_cpp on both machines":
+        "선택 사항: 두 컴퓨터 모두에서 export RMW_IMPLEMENTATION=rmw_fastrtps_cpp",
+    "{rmw}: not a middleware TurtleBot3 uses": "{rmw}: TurtleBot3가 쓰는 미들웨어가 아닙니다",
+    "export RMW_IMPLEMENTATION=rmw_fastrtps_cpp (the same on both machines)":
+        "export RMW_IMPLEMENTATION=rmw_fastrtps_cpp (두 컴퓨터에 같은 값)",
+    "{rmw} (use the same on the robot and the remote PC)": "{rmw} (로봇과 원격 PC에 같은 값을 쓰십시오)",
+    "limited to this machine: the robot and the remote PC will not see each other":
+        "이 컴퓨터 안으로 제한되어 있습니다: 로봇과 원격 PC가 서로를 보지 못합니다",
+    "unset ROS_LOCALHOST_ONLY ROS_AUTOMATIC_DISCOVERY_RANGE":
+        "unset ROS_LOCALHOST_ONLY ROS_AUTOMATIC_DISCOVERY_RANGE",
+    "across the network": "네트워크 전체",
+    "discovery": "탐색 범위",
+    "Fast DDS profile": "Fast DDS 프로파일",
+    "export FASTRTPS_DEFAULT_PROFILES_FILE=$(ros2 pkg prefix color_follower)/share/color_follower/config/"
+    "fastdds_robot.xml; export FASTDDS_DEFAULT_PROFILES_FILE=$FASTRTPS_DEFAULT_PROFILES_FILE "
+    "(the launch file sets both itself)":
+        "export FASTRTPS_DEFAULT_PROFILES_FILE=$(ros2 pkg prefix color_follower)/share/color_follower/config/"
+        "fastdds_robot.xml; export FASTDDS_DEFAULT_PROFILES_FILE=$FASTRTPS_DEFAULT_PROFILES_FILE "
+        "(launch 파일은 두 변수를 스스로 설정합니다)",
+    "ok": "정상",
+    "FIX": "고칠 것",
+    "camera topic": "카메라 토픽",
+    "{rmw}: the Fast DDS profile does not apply": "{rmw}: Fast DDS 프로파일은 해당하지 않습니다",
+    "not set: 640x480 frames (0.9 MB) exceed Fast DDS's 512 KB shared-memory segment and are lost over "
+    "fragmented UDP (17-21% arrived at 30 Hz here)":
+        "설정되지 않았습니다: 640x480 프레임(0.9 MB)은 Fast DDS의 512 KB 공유 메모리 세그먼트보다 커서 "
+        "조각난 UDP로 가다가 사라집니다 (30 Hz에서 17-21%만 도착했습니다)",
+    "the variables disagree: {given}": "두 변수의 값이 다릅니다: {given}",
+    "{path}: shared-memory segment {segment:,} bytes holds less than two 640x480 rgb8 frames ({need:,})":
+        "{path}: 공유 메모리 세그먼트 {segment}바이트에는 "
+        "640x480 rgb8 프레임 두 장({need})이 들어가지 않습니다",
+    "{path}: shared-memory segment {mb:.0f} MB": "{path}: 공유 메모리 세그먼트 {mb} MB",
+    "{detail}; the kernel caps socket buffers at {rmem:,} bytes":
+        "{detail}; 커널이 소켓 버퍼를 {rmem}바이트로 제한합니다",
+    "also export {name}={path} (Humble reads one name, newer Fast DDS the other)":
+        "export {name}={path}도 하십시오 (Humble과 새 Fast DDS가 서로 다른 이름을 읽습니다)",
+    "{path}: cannot read it as XML ({exc})": "{path}: XML로 읽을 수 없습니다 ({exc})",
+    "{path}: no default participant profile uses an SHM transport":
+        "{path}: SHM 전송을 쓰는 기본 participant 프로파일이 없습니다",
+    "{version} with cv_bridge installed: Humble's cv_bridge is built against NumPy 1.x and breaks":
+        "{version}, cv_bridge 설치됨: Humble의 cv_bridge는 NumPy 1.x로 빌드되어 있어 동작하지 않습니다",
+    "pip uninstall numpy (keep apt's python3-numpy); colorlab needs no pip packages":
+        "pip uninstall numpy (apt의 python3-numpy를 쓰십시오); colorlab에는 pip 패키지가 필요 없습니다",
+    "{version} (cv_bridge present)": "{version} (cv_bridge 있음)",
+    "not importable": "import할 수 없습니다",
+    "{version} is older than 4.5": "{version}{은/는} 4.5보다 오래된 버전입니다",
+    # --- lesson 08: replay (colorlab.tools.replay) ----------------------------------------------
+    "bag time (s)": "bag 시간 (s)",
+    "what the robot would have commanded": "로봇이 보냈을 명령",
+    "{n} frames over {t:.1f} s": "{t}초 동안 프레임 {n}개",
+    "; angular.z from {lo:+.2f} to {hi:+.2f} rad/s": "; angular.z {lo} ~ {hi} rad/s",
+    # --- check my work (colorlab.classroom.checkwork) -------------------------------------------
+    "{path}: no such notebook here. Run check_my_work with this notebook's file name.":
+        "{path}: 이 폴더에 그런 노트북이 없습니다. 지금 노트북의 파일 이름으로 check_my_work를 실행하십시오.",
+    "NOT CHECKED: {names} in this kernel differs from the saved file {file}. The check (and the grader) "
+    "reads the saved file. Save the notebook (Ctrl-S, or File > Save Notebook), then run this cell again.":
+        "확인하지 않았습니다: 이 커널에서 실행한 {names}{이/가} 저장된 파일 {file}{과/와} 다릅니다. "
+        "확인과 채점은 저장된 파일을 읽습니다. 노트북을 저장한 뒤(Ctrl-S 또는 파일 > Notebook 저장) "
+        "이 셀을 다시 실행하십시오.",
+    "Checking the saved {file} (what you hand in)...": "저장된 {file}(제출할 파일){을/를} 확인합니다...",
+    "hint: ": "도움말: ",
+    "PASS": "통과",
+    "FAIL": "실패",
+    "{points:g} pt": "{points}점",
+    "visible tests: {passed} of {count} passed ({got:g} of {total:g} points; hidden tests are graded later)":
+        "공개 테스트 {count}개 중 {passed}개 통과 ({total}점 중 {got}점, 숨은 테스트는 나중에 채점합니다)",
+    "passed": "통과",
+    "wrote to stderr (the grader scores that 0): {text}":
+        "stderr에 출력했습니다(채점에서는 0점입니다): {text}",
+    "the kernel stopped here: quit() or exit() ends the notebook, and the grader scores every test "
+    "from here on 0; remove that call":
+        "커널이 여기서 멈췄습니다: quit()이나 exit()는 노트북을 끝내므로 채점에서는 여기부터 모든 "
+        "테스트가 0점입니다. 그 호출을 지우십시오",
+    # the answer checks (colorlab.classroom.answers), as a test cell reports them
+    "{name}: expected a numpy array, got {kind}": "{name}: NumPy 배열이어야 하는데 {kind}{이/가} 왔습니다",
+    "{name}: expected dtype uint8, got {dtype}": "{name}: dtype이 uint8이어야 하는데 {dtype}입니다",
+    "{name}: expected shape {expected}, got {got}": "{name}: 모양(shape)이 {expected}여야 하는데 {got}입니다",
+    "{name}: a mask holds only 0 and 255, found {values}":
+        "{name}: 마스크에는 0과 255만 있어야 하는데 {values}{이/가} 있습니다",
+    "{name}: {wrong} of {size} pixels differ from the expected mask":
+        "{name}: 픽셀 {size}개 중 {wrong}개가 기대한 마스크와 다릅니다",
+    "{name}: expected a number, got {kind}": "{name}: 숫자여야 하는데 {kind}{이/가} 왔습니다",
+    "{name}: expected a finite number, got {value}": "{name}: 유한한 숫자여야 하는데 {value}{이/가} 왔습니다",
+    "{name}: expected {expected} (within {tol}), got {value}":
+        "{name}: {expected}(허용 오차 {tol})여야 하는데 {value}{이/가} 왔습니다",
+    "{name}: expected None, got {value}": "{name}: None이어야 하는데 {value}{이/가} 왔습니다",
+    "expected (area, cx, cy), got None": "(area, cx, cy)여야 하는데 None이 왔습니다",
+    "expected (area, cx, cy) or None, got {kind}":
+        "(area, cx, cy)나 None이어야 하는데 {kind}{이/가} 왔습니다",
+    "expected None (no region of at least {min_area} px), got {value}":
+        "None이어야 하는데({min_area} px 이상인 영역이 없음) {value}{이/가} 왔습니다",
+    "expected about ({area}, {cx}, {cy}) (area within 8 %, centroid within 1.5 px), got {got}":
+        "약 ({area}, {cx}, {cy})여야 하는데(면적 8 %, 중심점 1.5 px 이내) {got}{이/가} 왔습니다",
+    "input changed: {name} must not change the mask it is given":
+        "입력이 바뀌었습니다: {name}{은/는} 받은 마스크를 바꾸면 안 됩니다",
+    # --- hints for check my work (colorlab.classroom.hints) -------------------------------------
+    "This function is still the stub: write it where it says YOUR CODE HERE, run its cell, save, "
+    "and check again.":
+        "아직 함수를 작성하지 않았습니다(NotImplementedError): YOUR CODE HERE 자리에 코드를 작성하고 "
+        "그 셀을 실행한 뒤 저장하고 다시 확인하십시오.",
+    "cv2.inRange needs lower and upper bounds of the same kind: make both np.array([...], np.uint8) "
+    "(or both plain tuples of ints), with three values each.":
+        "cv2.inRange의 하한과 상한은 같은 종류여야 합니다: 둘 다 np.array([...], np.uint8)로 만들거나 "
+        "둘 다 정수 세 개짜리 튜플로 주십시오.",
+    "Your mask is True/False. A mask is uint8 with 0 and 255: use `mask.astype(np.uint8) * 255`.":
+        "마스크가 True/False(bool)입니다. 마스크는 0과 255로 된 uint8이어야 합니다: "
+        "`mask.astype(np.uint8) * 255`를 사용하십시오.",
+    "Your mask has the wrong dtype. OpenCV masks are uint8: convert with `.astype(np.uint8)` "
+    "(after making sure the values are 0 and 255).":
+        "마스크의 dtype이 맞지 않습니다. OpenCV 마스크는 uint8입니다: 값이 0과 255인지 확인한 뒤 "
+        "`.astype(np.uint8)`로 변환하십시오.",
+    "Your mask holds 1 where it should hold 255: multiply by 255.":
+        "마스크에 255 대신 1이 들어 있습니다: 255를 곱하십시오.",
+    "You returned a Python list; return a NumPy array (np.array(...) or what cv2 gives back).":
+        "Python 리스트를 반환했습니다. NumPy 배열(np.array(...) 또는 cv2 함수의 결과)을 반환하십시오.",
+    "Your function returned None: is a `return` missing, or does one branch fall through?":
+        "함수가 None을 반환했습니다: return이 빠졌거나, 어떤 경우에 return 없이 끝나지 않는지 확인하십시오.",
+    "The mask's shape differs: a mask has the image's height and width and no channel axis (2-D).":
+        "마스크의 모양(shape)이 다릅니다: 마스크는 이미지와 "
+        "높이·너비가 같고 채널 축이 없는 2차원 배열입니다.",
+    "Return one number, not a tuple, list or array: e.g. `float(value)`.":
+        "튜플, 리스트, 배열이 아니라 숫자 하나를 반환하십시오: 예를 들어 `float(value)`.",
+    "A NaN input must give 0.0 (a robot that cannot measure stops): test it with math.isfinite().":
+        "NaN이 들어오면 0.0을 반환해야 합니다(측정할 수 없으면 로봇은 정지합니다): math.isfinite()로 "
+        "확인하십시오.",
+    "A name is not defined: run the cells above (Run > Run All Above), and check the spelling.":
+        "정의되지 않은 이름이 있습니다: 위의 셀을 먼저 "
+        "실행하고(실행 > 위의 모든 셀 실행) 철자를 확인하십시오.",
+    "OpenCV refused the array: masks and images must be uint8 NumPy arrays, not bool, float or empty.":
+        "OpenCV가 배열을 받지 않았습니다: 마스크와 이미지는 bool, float, 빈 배열이 아닌 uint8 NumPy "
+        "배열이어야 합니다.",
+    "Some pixels differ: check that both ends of the range are inclusive (<=) and, for red, the wrap "
+    "through hue 0 (low hue above high hue).":
+        "일부 픽셀이 다릅니다: 범위의 양 끝을 포함(<=)했는지, 그리고 빨간색처럼 하한 색상이 상한보다 "
+        "큰 범위가 색상 0을 넘어 이어지는지 확인하십시오.",
+    "Your function changed the mask it was given: work on a copy (`mask.copy()`) or on new arrays.":
+        "함수가 받은 마스크를 바꿨습니다: 복사본(`mask.copy()`)이나 새 배열에서 작업하십시오.",
+    "quit() or exit() ends the kernel: every test after it scores 0. Remove the call.":
+        "quit()이나 exit()는 커널을 끝냅니다: 그 뒤의 테스트는 모두 0점입니다. 그 호출을 지우십시오.",
+}
