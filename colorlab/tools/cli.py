@@ -12,7 +12,8 @@ import cv2
 from ..config import CAMERA_TOPIC, FLIPS, FollowerConfig
 
 __all__ = [
-    "build_parser", "cmd_bench", "cmd_detect", "cmd_evaluate", "cmd_follower", "cmd_grade", "cmd_bundle",
+    "build_parser", "cmd_bench", "cmd_challenge", "cmd_detect", "cmd_evaluate", "cmd_follower", "cmd_grade",
+    "cmd_bundle",
     "cmd_preflight",
     "cmd_replay", "cmd_sim", "config_from_args", "main",
 ]
@@ -249,6 +250,36 @@ def cmd_follower(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_challenge(args: argparse.Namespace) -> int:
+    """`colorlab challenge run DIR`: every submission through the hidden scenarios, sandboxed."""
+    import tempfile
+    from dataclasses import replace
+    from pathlib import Path
+
+    from colorlab_grading import challenge, leaderboard  # the instructor's side
+
+    from ..classroom.lang import current
+
+    scenarios = list(challenge.HIDDEN)[: args.scenarios or None]
+    if args.duration:
+        scenarios = [replace(c, duration_s=min(c.duration_s, args.duration)) for c in scenarios]
+    out = Path(args.out)
+    with tempfile.TemporaryDirectory(prefix="colorlab-challenge-") as tmp:
+        teams = challenge.team_files(args.submissions, args.assignment, Path(tmp))
+        if not teams:
+            raise ValueError(f"{args.submissions}: no submissions in it")
+        (out / "logs").mkdir(parents=True, exist_ok=True)
+        runs = challenge.run_class(teams, scenarios, jobs=args.jobs,
+                                   sandbox=None if args.sandbox == "auto" else args.sandbox == "on",
+                                   log_dir=out / "logs")
+    page = leaderboard.write(runs, out, lang=args.lang or current())
+    for i, r in enumerate(runs, 1):
+        print(f"{i:3d}. {r.student:20s} {r.score:5.1f}  reached {r.reached}/{len(r.episodes)}"
+              + (f"  ({r.error})" if r.error else ""))
+    print(f"wrote {page}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="colorlab", description=__doc__)
     sub = parser.add_subparsers(dest="command", required=True)
@@ -330,6 +361,21 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--student", help="name in the header (default: from nbgrader's folders, else you)")
     p.add_argument("--assignment", help="assignment in the header (default: the notebook's folder)")
     p.set_defaults(func=cmd_follower)
+
+    p = sub.add_parser("challenge", help="the class challenge: every submitted decide through the "
+                                         "hidden scenarios, sandboxed; leaderboard HTML + CSV")
+    p.add_argument("action", choices=["run"])
+    p.add_argument("submissions", help="nbgrader's (or the hub's) submitted/ folder, or a folder of "
+                                       "<student>.py / <student>/team.py")
+    p.add_argument("--assignment", default="ex6_challenge", help="which notebook (default ex6_challenge)")
+    p.add_argument("-o", "--out", default="challenge", help="output folder (default ./challenge)")
+    p.add_argument("--lang", choices=["en", "ko"], help="the page's language (default: the kit's)")
+    p.add_argument("--jobs", type=int, default=2, help="students at once")
+    p.add_argument("--sandbox", choices=["auto", "on", "off"], default="auto",
+                   help="run student code under bubblewrap (auto: when it works here)")
+    p.add_argument("--scenarios", type=int, help="only the first N hidden scenarios (a quick look)")
+    p.add_argument("--duration", type=float, help="cap each scenario at this many seconds")
+    p.set_defaults(func=cmd_challenge)
 
     p = sub.add_parser("bundle", help="the student bundle: lessons, released assignments, the library; "
                                       "no masters, no grader")
