@@ -3,8 +3,9 @@ and what a CompressedImage costs to decode against the raw path.
 
 A camera process publishes 640x480 rgb8 frames (padded rows, 0.9 MB) at 30 Hz, reliable as
 image_transport does; a plain best-effort subscriber process and the follower node count what
-reaches them. Each configuration runs in fresh processes (Fast DDS reads its profile once per
-process). Run inside a private network namespace:
+reaches them. The profile is loaded by the camera's process, the subscribers', both or neither:
+Fast DDS reads it once per process, and each configuration runs in fresh processes. Run inside
+a private network namespace:
 
     ./kit bench                                   # 60 s per configuration
     .venv/bin/python benchmarks/frame_delivery.py --seconds 10
@@ -91,16 +92,19 @@ def role(name: str, domain: int, env: dict, seconds: float, log: Path,
         text=True)
 
 
-def run(seconds: float = 60.0, profile: bool = False, log_dir: Path | None = None) -> dict:
-    """One configuration: camera, counter and follower in fresh processes; the counts."""
+def run(seconds: float = 60.0, camera: bool = False, node: bool = False,
+        log_dir: Path | None = None) -> dict:
+    """One configuration: camera, counter and follower in fresh processes; the counts. `camera`
+    and `node`: whether the camera's process, and the subscribers' (counter and follower), load
+    the robot's Fast DDS profile."""
     log_dir = log_dir or Path("/tmp")
     domain = next_domain()
-    env = profile_env(profile)
-    node = NodeProcess(domain, {"frame_timeout": 5.0}, log_dir, env=env)
+    cam_env, sub_env = profile_env(camera), profile_env(node)
+    follower = NodeProcess(domain, {"frame_timeout": 5.0}, log_dir, env=sub_env)
     time.sleep(3.0)                        # the follower's start-up check (2 s) before frames
-    tag = "profile" if profile else "default"
-    cnt = role("counter", domain, env, seconds + 25, log_dir / f"counter_{tag}.log")
-    cam = role("camera", domain, env, seconds, log_dir / f"camera_{tag}.log")
+    tag = f"camera{int(camera)}_node{int(node)}"
+    cnt = role("counter", domain, sub_env, seconds + 25, log_dir / f"counter_{tag}.log")
+    cam = role("camera", domain, cam_env, seconds, log_dir / f"camera_{tag}.log")
     try:
         sent = json.loads(cam.communicate(timeout=seconds + 60)[0].strip().splitlines()[-1])
         out = cnt.communicate(timeout=40)[0].strip().splitlines()
@@ -111,11 +115,11 @@ def run(seconds: float = 60.0, profile: bool = False, log_dir: Path | None = Non
                 p.kill()
                 p.wait()
     status = _last_status(domain)
-    node.close()
+    follower.close()
     logs = "".join((log_dir / f"{r}_{tag}.log").read_text() for r in ("camera", "counter"))
-    return {"profile": profile, "seconds": seconds, **sent, **received,
+    return {"camera": camera, "node": node, "seconds": seconds, **sent, **received,
             "node_frames": status.get("frames") if status else None,
-            "xml_errors": [line for line in (logs + node.log()).splitlines()
+            "xml_errors": [line for line in (logs + follower.log()).splitlines()
                            if "XML" in line and "rror" in line]}
 
 
@@ -197,11 +201,14 @@ def report(results: list[dict], cost: dict | None = None) -> str:
     lines = [f"camera frames delivered on one host ({SIZE[0]}x{SIZE[1]} rgb8, "
              f"{results[0].get('bytes', 0) / 1e6:.2f} MB, {RATE_HZ:.0f} Hz, "
              f"{results[0]['seconds']:.0f} s per configuration):"]
+    lines.append("  profile (fastdds_robot.xml) loaded in:")
     for r in results:
-        name = "robot profile (fastdds_robot.xml)" if r["profile"] else "Fast DDS defaults       "
+        name = {(True, True): "camera and subscribers", (True, False): "the camera only",
+                (False, True): "the subscribers only", (False, False): "no process"}[
+                    (r["camera"], r["node"])]
         sent = r.get("sent") or 0
 
-        lines.append(f"  {name}  best-effort subscriber {_pct(r.get('received'), sent)}, "
+        lines.append(f"    {name:23s} best-effort subscriber {_pct(r.get('received'), sent)}, "
                      f"follower node {_pct(r.get('node_frames'), sent)}")
         if r.get("xml_errors"):
             lines.append(f"    XML errors: {r['xml_errors'][:3]}")
@@ -232,7 +239,7 @@ def main(argv: list[str] | None = None) -> int:
     if not ok:
         print(f"not run: {why}")
         return 2
-    results = [run(args.seconds, profile=False), run(args.seconds, profile=True)]
+    results = [run(args.seconds, camera=c, node=n) for c in (False, True) for n in (False, True)]
     print(report(results, decode_cost()))
     return 0
 

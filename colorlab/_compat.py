@@ -24,7 +24,6 @@ MOVED = {
     "colorlab.checking": "colorlab.classroom.answers colorlab.classroom.checkwork",
     "colorlab.cli": "colorlab.tools.cli",
     "colorlab.bench": "colorlab.tools.bench",
-    "colorlab.preflight": "colorlab.tools.preflight",
     "colorlab.replay": "colorlab.tools.replay",
     "colorlab.evaluate": "colorlab.tools.evaluate",
     "colorlab.lecture": "colorlab.tools.lecture",

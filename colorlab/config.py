@@ -19,7 +19,7 @@ from .control import MAX_ANGULAR_Z, MAX_LINEAR_X
 
 __all__ = [
     "CAMERA_TOPIC", "COLORS", "DEBUG_MODES", "FLIPS", "FollowerConfig", "launch_overrides",
-    "ParamSpec", "READ_ONLY", "read_params_file",
+    "follower_values", "ParamSpec", "READ_ONLY", "read_params_file", "ROS_PARAMS",
 ]
 
 FLIPS = {"none": None, "horizontal": 1, "vertical": 0, "both": -1}
@@ -191,6 +191,17 @@ class FollowerConfig:
 
 READ_ONLY = ("image_topic", "cmd_vel_topic")
 """Parameters the node reads once at start (changing a topic means restarting the node)."""
+ROS_PARAMS = ("use_sim_time", "start_type_description_service")
+"""Parameters rclpy gives every node (with qos_overrides.*): a params file may set them too."""
+
+
+def follower_values(values: Mapping[str, Any]) -> dict[str, Any]:
+    """`values` without the parameters rclpy itself handles (ROS_PARAMS, qos_overrides.*).
+
+    >>> follower_values({"use_sim_time": True, "stop_area": 12000})
+    {'stop_area': 12000}
+    """
+    return {k: v for k, v in values.items() if k not in ROS_PARAMS and not k.startswith("qos_overrides.")}
 
 
 def read_params_file(path: str, node_name: str = "color_follower_node") -> dict[str, Any]:
@@ -242,7 +253,7 @@ def launch_overrides(values: Mapping[str, str], base: Mapping[str, Any] | None =
         except (KeyError, ValueError):
             raise ValueError(f"{name}:={text!r}: expected {spec.allowed()}") from None
     try:
-        start = FollowerConfig.from_mapping(base or {})
+        start = FollowerConfig.from_mapping(follower_values(base or {}))
     except ValueError as exc:
         raise ValueError(f"the params file: {exc}") from None
     try:

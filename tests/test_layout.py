@@ -16,7 +16,7 @@ LIB = ROOT / "colorlab"
 
 # The lecture's steps, in the order the data flows, plus the private input checks and allocator tuning.
 PIPELINE = {"__init__", "_compat", "_memory", "_validate", "color", "blobs", "control", "config", "follower",
-            "overlay", "rosimg", "calibrate", "safety", "policy"}
+            "overlay", "rosimg", "calibrate", "safety", "policy", "preflight"}
 # Each layer may import the layers before it and itself, never a later one.
 LAYERS = ["pipeline", "world", "classroom", "tools"]
 
@@ -103,7 +103,7 @@ OLD_PATHS = {
     "colorlab.scene": "render", "colorlab.sim": "simulate", "colorlab.data": "load_samples",
     "colorlab.widgets": "HSVTuner", "colorlab.plots": "show_images", "colorlab.checking": "check_my_work",
     "colorlab.evaluate": "evaluate", "colorlab.cli": "main", "colorlab.lecture": "lecture_callback",
-    "colorlab.preflight": "run", "colorlab.replay": "replay", "colorlab.bench": "run",
+    "colorlab.replay": "replay", "colorlab.bench": "run",
 }
 
 

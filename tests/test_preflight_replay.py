@@ -1,8 +1,8 @@
 import pytest
 
 from colorlab import FollowerConfig
+from colorlab.preflight import check_domain, check_localhost, check_numpy, check_rmw
 from colorlab.tools.cli import main
-from colorlab.tools.preflight import check_domain, check_localhost, check_numpy, check_rmw
 from colorlab.tools.replay import replay, summary
 from colorlab.world.data import samples_dir
 

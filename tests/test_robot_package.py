@@ -2,6 +2,7 @@
 
 import ast
 import os
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -51,7 +52,8 @@ def test_package_xml_and_setup():
     assert (PKG / "resource" / "color_follower").is_file()
 
 def _node_closure() -> set[str]:
-    """The colorlab modules the node imports, directly or through other colorlab modules."""
+    """The colorlab modules the package's code (nodes, launch file, console scripts) imports,
+    directly or through other colorlab modules."""
     def imports(path: Path, pkg_rel: bool) -> set[str]:
         out = set()
         for n in ast.walk(ast.parse(path.read_text())):
@@ -64,7 +66,12 @@ def _node_closure() -> set[str]:
                     if len(parts) == 1:
                         out |= {a.name for a in n.names if (ROOT / "colorlab" / f"{a.name}.py").exists()}
         return out
-    todo = imports(PKG / "color_follower" / "color_follower_node.py", False) | {"__init__"}
+    todo = {"__init__"}
+    for code in [*(PKG / "color_follower").glob("*.py"), *(PKG / "launch").glob("*.py")]:
+        todo |= imports(code, False)
+    # console scripts of the package that live in the pipeline (preflight)
+    todo |= {m.split(":")[0].split(".")[1] for m in
+             re.findall(r"= (colorlab\.\w+:\w+)", (PKG / "setup.py").read_text())}
     seen: set[str] = set()
     while todo:
         m = todo.pop()
@@ -78,7 +85,7 @@ def _node_closure() -> set[str]:
 
 
 def test_robot_gets_exactly_the_modules_the_node_imports():
-    """robot/color_follower/colorlab/ links the pipeline modules the node needs, and nothing else:
+    """robot/color_follower/colorlab/ links the pipeline modules the package needs, and nothing else:
     no simulator, classroom tools, grader or benchmarks on the Pi."""
     links = {p.stem: p for p in (PKG / "colorlab").glob("*.py")}
     assert set(links) == _node_closure() | {"_compat"}
@@ -144,19 +151,41 @@ print(numpy.__version__, cv2.__version__)
 """
 
 
-def test_installed_space_alone_runs_the_follower_on_the_oldest_numpy_and_opencv(workspace, tmp_path):
-    oldest = os.environ.get("COLORLAB_OLDEST_PYTHON")
-    if not oldest or not Path(oldest).exists():
-        pytest.skip("no oldest-versions venv here (./kit test makes .venv-oldest on Python 3.10/3.11)")
+def _robot_python() -> str:
+    robot = os.environ.get("COLORLAB_ROBOT_PYTHON")
+    if not robot or not Path(robot).exists():
+        pytest.skip("no robot-floor venv here (./kit test makes .venv-robot where a Python 3.10 exists)")
+    return robot
+
+
+def test_installed_space_alone_runs_the_follower_on_the_robots_numpy_and_opencv(workspace, tmp_path):
+    robot = _robot_python()
     from colorlab.world.scene import Camera, ball_scene, render
     frame = tmp_path / "frame.npy"
     np.save(frame, render(ball_scene("red", 0.8, 20.0), Camera(upside_down=True)).image)
     sp = site_packages(workspace)
     env = {"PATH": os.environ["PATH"], "PYTHONPATH": str(sp), "HOME": str(tmp_path)}
-    run = subprocess.run([oldest, "-c", PROBE, str(sp), str(frame)], cwd=tmp_path, env=env,
+    run = subprocess.run([robot, "-c", PROBE, str(sp), str(frame)], cwd=tmp_path, env=env,
                          capture_output=True, text=True, timeout=120)
     assert run.returncode == 0, run.stderr
-    assert run.stdout.split() == ["1.23.5", "4.5.5"]
+    assert run.stdout.split() == ["1.21.5", "4.5.4"]
+
+
+def test_colcon_test_passes_with_the_robots_pytest(workspace):
+    """`colcon test --packages-select color_follower` as on the robot: Python 3.10, pytest 6.2.5;
+    the package's pytest.ini keeps the repository's settings (--doctest-modules, timeout) out."""
+    robot = _robot_python()
+    colcon = Path(robot).parent / "colcon"
+    run = subprocess.run([str(colcon), "test", "--packages-select", "color_follower",
+                          "--event-handlers", "console_direct+", "--return-code-on-test-failure"],
+                         cwd=workspace, capture_output=True, text=True, timeout=300)
+    out = run.stdout + run.stderr
+    assert run.returncode == 0, out
+    assert "pytest-6.2.5" in out and "configfile: pytest.ini" in out, out
+    assert "launch" not in out.split("collected", 1)[1].split("\n", 1)[0] and "warnings" not in out
+    xml = (workspace / "build" / "color_follower" / "pytest.xml").read_text()
+    assert 'errors="0"' in xml and 'failures="0"' in xml
+    assert "test_pipeline" in xml            # the package's own tests ran, not the repository's
 
 
 def test_installed_node_module_imports_from_the_install_space(workspace, tmp_path):

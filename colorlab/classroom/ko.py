@@ -258,20 +258,22 @@ KO: dict[str, str] = {
     "across the network": "네트워크 전체",
     "discovery": "탐색 범위",
     "Fast DDS profile": "Fast DDS 프로파일",
-    "export FASTRTPS_DEFAULT_PROFILES_FILE=$(ros2 pkg prefix color_follower)/share/color_follower/config/"
-    "fastdds_robot.xml; export FASTDDS_DEFAULT_PROFILES_FILE=$FASTRTPS_DEFAULT_PROFILES_FILE "
-    "(the launch file sets both itself)":
-        "export FASTRTPS_DEFAULT_PROFILES_FILE=$(ros2 pkg prefix color_follower)/share/color_follower/config/"
-        "fastdds_robot.xml; export FASTDDS_DEFAULT_PROFILES_FILE=$FASTRTPS_DEFAULT_PROFILES_FILE "
-        "(launch 파일은 두 변수를 스스로 설정합니다)",
+    "in ~/.bashrc: export FASTRTPS_DEFAULT_PROFILES_FILE=$(ros2 pkg prefix color_follower)/share/"
+    "color_follower/config/fastdds_robot.xml; export FASTDDS_DEFAULT_PROFILES_FILE="
+    "$FASTRTPS_DEFAULT_PROFILES_FILE (the camera's process must load it too; the launch file sets "
+    "it for the follower and the guard only)":
+        "~/.bashrc에: export FASTRTPS_DEFAULT_PROFILES_FILE=$(ros2 pkg prefix color_follower)/share/"
+        "color_follower/config/fastdds_robot.xml; export FASTDDS_DEFAULT_PROFILES_FILE="
+        "$FASTRTPS_DEFAULT_PROFILES_FILE (카메라 프로세스도 이 프로파일을 읽어야 합니다. launch 파일은 "
+        "팔로워와 가드에만 설정합니다)",
     "ok": "정상",
     "FIX": "고칠 것",
     "camera topic": "카메라 토픽",
     "{rmw}: the Fast DDS profile does not apply": "{rmw}: Fast DDS 프로파일은 해당하지 않습니다",
-    "not set: 640x480 frames (0.9 MB) exceed Fast DDS's 512 KB shared-memory segment and are lost over "
-    "fragmented UDP (17-21% arrived at 30 Hz here)":
-        "설정되지 않았습니다: 640x480 프레임(0.9 MB)은 Fast DDS의 512 KB 공유 메모리 세그먼트보다 커서 "
-        "조각난 UDP로 가다가 사라집니다 (30 Hz에서 17-21%만 도착했습니다)",
+    "not set: a camera process without it loses most 640x480 frames (0.9 MB each, more than its "
+    "512 KB shared-memory segment holds)":
+        "설정되지 않았습니다: 프로파일 없이 실행한 카메라 프로세스는 640x480 프레임을 대부분 잃습니다 "
+        "(한 장이 0.9 MB로, 512 KB 공유 메모리 세그먼트에 다 들어가지 않습니다)",
     "the variables disagree: {given}": "두 변수의 값이 다릅니다: {given}",
     "{path}: shared-memory segment {segment:,} bytes holds less than two 640x480 rgb8 frames ({need:,})":
         "{path}: 공유 메모리 세그먼트 {segment}바이트에는 "
@@ -291,6 +293,13 @@ KO: dict[str, str] = {
     "{version} (cv_bridge present)": "{version} (cv_bridge 있음)",
     "not importable": "import할 수 없습니다",
     "{version} is older than 4.5": "{version}{은/는} 4.5보다 오래된 버전입니다",
+    "pipeline": "파이프라인",
+    "a red disc is tracked (area {area:.0f} px, angular_z {w:+.2f})":
+        "빨간 원을 따라갑니다 (면적 {area} px, angular_z {w})",
+    "a red disc gave {reason}, angular_z {w:+.2f} (expected tracking, turning left)":
+        "빨간 원에 대한 결과가 {reason}, angular_z {w}입니다 (tracking, 왼쪽으로 회전해야 합니다)",
+    "a 1x1 rgb8 frame decoded as {got}": "1x1 rgb8 프레임이 {got}{으로/로} 읽혔습니다",
+    "report it with the numpy and OpenCV versions above": "위의 numpy, OpenCV 버전과 함께 알려 주십시오",
     # --- lesson 08: replay (colorlab.tools.replay) ----------------------------------------------
     "bag time (s)": "bag 시간 (s)",
     "what the robot would have commanded": "로봇이 보냈을 명령",

@@ -162,13 +162,9 @@ def cmd_sim(args: argparse.Namespace) -> int:
 
 
 def cmd_preflight(args: argparse.Namespace) -> int:
+    # tools.preflight speaks the classroom's language, unlike the robot's copy
     from . import preflight
-    checks = preflight.run(camera=not args.no_camera, topic=args.topic, listen_s=args.listen)
-    for c in checks:
-        print(c.line())
-    bad = [c for c in checks if not c.ok]
-    print(f"{len(checks) - len(bad)} of {len(checks)} checks passed" + ("" if bad else ": ready"))
-    return 1 if bad else 0
+    return preflight.report(args)
 
 
 def cmd_replay(args: argparse.Namespace) -> int:
@@ -322,9 +318,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=cmd_sim)
 
     p = sub.add_parser("preflight", help="check ROS_DOMAIN_ID, RMW, numpy/cv_bridge and the camera topic")
-    p.add_argument("--topic", default=CAMERA_TOPIC)
-    p.add_argument("--listen", type=float, default=3.0, help="seconds to listen to the camera")
-    p.add_argument("--no-camera", action="store_true", help="only the environment checks")
+    from ..preflight import add_arguments as preflight_arguments
+    preflight_arguments(p)
     p.set_defaults(func=cmd_preflight)
 
     p = sub.add_parser("replay", help="run the follower over a recorded ROS 2 bag")

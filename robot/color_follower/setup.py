@@ -30,6 +30,7 @@ setup(
         'console_scripts': [
             'color_follower_node = color_follower.color_follower_node:main',
             'cmd_vel_guard = color_follower.cmd_vel_guard:main',
+            'preflight = colorlab.preflight:main',
         ],
     },
 )

@@ -123,6 +123,8 @@ class Received:
 class Tester:
     """The test's side of the graph: camera publisher, /cmd_vel and status subscribers."""
 
+    __test__ = False                      # not a test class, whichever test module imports it
+
     domain: int
     cmds: list[Received] = field(default_factory=list)
     status: list[dict] = field(default_factory=list)

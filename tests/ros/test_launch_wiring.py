@@ -49,3 +49,18 @@ def test_launch_file_starts_both_nodes_with_the_profile():
     setup = (PKG / "setup.py").read_text()
     assert "cmd_vel_guard = color_follower.cmd_vel_guard:main" in setup
     assert "config/*.xml" in setup
+
+
+def test_a_params_file_may_set_use_sim_time(tmp_path):
+    """rclpy's own parameters pass the launch file's check (the node hands them to rclpy)."""
+    from colorlab.config import launch_overrides
+
+    p = tmp_path / "sim.yaml"
+    p.write_text("color_follower_node:\n  ros__parameters:\n    use_sim_time: true\n"
+                 "    stop_area: 30000\n")
+    values = read_params_file(str(p))
+    assert launch_overrides({"min_area": "20000"}, base=values) == {"min_area": 20000}
+    follower, guard = plan(values, {"min_area": 20000})
+    assert follower["min_area"] == 20000 and guard["output_topic"] == "/cmd_vel"
+    with pytest.raises(ValueError, match="use_sim_tme"):
+        launch_overrides({}, base={"use_sim_tme": True})

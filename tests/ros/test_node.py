@@ -76,6 +76,26 @@ def test_parameter_changes_are_validated(ros):
     assert cmds and all(c.linear == pytest.approx(0.05) for c in cmds)
 
 
+def test_use_sim_time_from_a_params_file_and_live_and_the_watchdog_keeps_wall_time(ros, tmp_path):
+    """Sim time with nothing on /clock (a bag replayed without --clock): the node follows, and
+    still stops within frame_timeout of the last frame; use_sim_time can be changed live."""
+    params = tmp_path / "sim.yaml"
+    params.write_text("color_follower_node:\n  ros__parameters:\n    use_sim_time: true\n"
+                      "    frame_timeout: 0.4\n")
+    start, t = ros
+    start(_args=("--params-file", str(params)))
+    t.wait_for_node()
+    last = t.feed(LEFT, 1.0)
+    t.spin(1.0)
+    after = t.cmds_after(last - 0.5)
+    assert any(c.angular > 0.1 for c in after)
+    stops = [c for c in t.cmds_after(last) if c.linear == 0.0 and c.angular == 0.0]
+    assert stops and stops[0].t - last <= 0.4 + 0.1 + 0.25
+    off, = t.set_parameters(use_sim_time=False)
+    on, = t.set_parameters(use_sim_time=True)
+    assert off.successful and on.successful, (off.reason, on.reason)
+
+
 def test_target_color_changed_live_is_followed_from_the_next_frame(ros):
     start, t = ros
     start(frame_timeout=5.0)        # no watchdog stop in between: every command answers a frame

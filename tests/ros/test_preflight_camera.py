@@ -5,7 +5,7 @@ import time
 
 from rosharness import Tester, frame_fields, next_domain
 
-from colorlab.tools.preflight import check_camera
+from colorlab.preflight import check_camera
 
 
 def test_camera_topic_is_found_with_its_encoding_and_rate(monkeypatch):

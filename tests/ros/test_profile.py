@@ -5,7 +5,7 @@ from pathlib import Path
 
 from rosharness import PROFILE, frame_fields, profile_env
 
-from colorlab.tools.preflight import MIN_SEGMENT, check_profile
+from colorlab.preflight import MIN_SEGMENT, check_profile
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "benchmarks"))
 FULL_LEFT = frame_fields("red", 20.0, 0.8, size=(640, 480), padding=128)
@@ -54,14 +54,18 @@ def test_follower_and_camera_with_the_profile_loaded_follow_full_size_frames(ros
     assert "XMLPARSER" not in node.log()          # Fast DDS parsed the profile without a word
 
 
-def test_frame_delivery_benchmark_runs_short(tmp_path):
-    """The benchmark itself (a few seconds here; 60 s per configuration in ./kit bench)."""
+def test_the_camera_process_is_the_one_that_needs_the_profile(tmp_path):
+    """frame_delivery's configurations, short: 640x480 frames at 30 Hz reach the follower when
+    the camera's process loads the profile, whether or not the subscribers do; with only the
+    subscribers loading it, most are lost (measured 10-19% arrived, against 100%)."""
     import frame_delivery
 
-    results = [frame_delivery.run(2.0, profile=p, log_dir=tmp_path) for p in (False, True)]
+    results = [frame_delivery.run(3.0, camera=c, node=not c, log_dir=tmp_path) for c in (False, True)]
     for r in results:
-        assert r["sent"] > 30 and r["subscribers"] == 2
+        assert r["sent"] > 60 and r["subscribers"] == 2 and r["xml_errors"] == []
         assert 0 <= r["received"] <= r["sent"] and 0 <= r["node_frames"] <= r["sent"]
-    assert results[1]["xml_errors"] == []
+    subscribers_only, camera_only = results
+    assert camera_only["node_frames"] >= 0.7 * camera_only["sent"], camera_only
+    assert subscribers_only["node_frames"] <= 0.6 * subscribers_only["sent"], subscribers_only
     text = frame_delivery.report(results)
-    assert "robot profile" in text and "Fast DDS defaults" in text
+    assert "the camera only" in text and "the subscribers only" in text

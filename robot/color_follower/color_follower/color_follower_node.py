@@ -26,7 +26,7 @@ import time
 
 from colorlab import Command, Follower, FollowerConfig, image_from_msg, image_to_msg_fields
 from colorlab import overlay, STOP
-from colorlab.config import READ_ONLY, read_params_file
+from colorlab.config import follower_values, READ_ONLY, read_params_file, ROS_PARAMS
 from colorlab.follower import Step
 from colorlab.policy import load_policy, PolicyError, SafePolicy, startup_check
 from colorlab.rosimg import image_from_compressed
@@ -37,6 +37,7 @@ import numpy as np
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 from rcl_interfaces.msg import ParameterType, SetParametersResult
 import rclpy
+from rclpy.clock import Clock, ClockType
 from rclpy.duration import Duration
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
@@ -60,8 +61,6 @@ STATUS_WAIT_S = 4.0     # once the name is seen: time for its status subscriptio
 # How long a refusing node waits for the base to be discovered (Fast DDS announces a new
 # participant in a burst, then every 3 s: measured 0.15-2.9 s when both start together).
 DISCOVERY_WAIT_S = 4.0
-# Parameters every rclpy node may be given besides the follower's own.
-ROS_PARAMS = ('use_sim_time', 'start_type_description_service')
 # The node's own parameters besides FollowerConfig's: read once at start.
 POLICY_PARAM = 'policy'
 NODE_PARAMS = (POLICY_PARAM,)
@@ -193,8 +192,12 @@ class ColorFollowerNode(Node):
         self.debug_thread = threading.Thread(target=self.debug_loop, name='debug images',
                                              daemon=True)
         self.debug_thread.start()
-        self.timer = self.create_timer(min(0.05, config.frame_timeout / 4), self.on_timer)
-        self.status_timer = self.create_timer(1.0, self.publish_status)
+        # Wall time, whatever use_sim_time says: with sim time and no /clock, ROS-time timers
+        # never fire, and the watchdog must stop the robot all the same.
+        steady = Clock(clock_type=ClockType.STEADY_TIME)
+        self.timer = self.create_timer(min(0.05, config.frame_timeout / 4), self.on_timer,
+                                       clock=steady)
+        self.status_timer = self.create_timer(1.0, self.publish_status, clock=steady)
         self.stop()
         kind = 'CompressedImage' if compressed else 'Image'
         self.get_logger().info(f'following {config.target_color} on {config.image_topic} '
@@ -381,7 +384,8 @@ class ColorFollowerNode(Node):
             if unknown:
                 return SetParametersResult(
                     successful=False, reason='unknown parameter(s) ' + ', '.join(unknown))
-            changes = {p.name: p.value for p in params}    # FollowerConfig coerces types
+            # FollowerConfig coerces types; rclpy itself applies use_sim_time
+            changes = follower_values({p.name: p.value for p in params})
             config = self.follower.config.replace(**changes)
         except Exception as exc:  # noqa: B902 - ValueError, or a type rclpy let through
             return SetParametersResult(successful=False, reason=str(exc))

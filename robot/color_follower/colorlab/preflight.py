@@ -1,0 +1,1 @@
+../../../colorlab/preflight.py
