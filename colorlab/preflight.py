@@ -93,10 +93,10 @@ PROFILE_VARS = ("FASTRTPS_DEFAULT_PROFILES_FILE", "FASTDDS_DEFAULT_PROFILES_FILE
 """Humble's Fast DDS 2.6 reads the first; Fast DDS 3 (newer ROS 2, the PyPI wheels) the second."""
 MIN_SEGMENT = 2 * 640 * 480 * 3
 """The shared-memory segment must hold at least two raw 640x480 rgb8 frames."""
-_PROFILE_FIX = ("in ~/.bashrc: export FASTRTPS_DEFAULT_PROFILES_FILE=$(ros2 pkg prefix color_follower)"
-                "/share/color_follower/config/fastdds_robot.xml; export FASTDDS_DEFAULT_PROFILES_FILE="
-                "$FASTRTPS_DEFAULT_PROFILES_FILE (the camera's process must load it too; the launch file "
-                "sets it for the follower and the guard only)")
+_PROFILE_FIX = ("in every shell on the robot, the camera's first: export FASTRTPS_DEFAULT_PROFILES_FILE="
+                "$(ros2 pkg prefix color_follower)/share/color_follower/config/fastdds_robot.xml; export "
+                "FASTDDS_DEFAULT_PROFILES_FILE=$FASTRTPS_DEFAULT_PROFILES_FILE (the launch file sets them "
+                "for the follower and the guard only)")
 
 
 def _local(tag: str) -> str:

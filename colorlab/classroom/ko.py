@@ -258,14 +258,14 @@ KO: dict[str, str] = {
     "across the network": "네트워크 전체",
     "discovery": "탐색 범위",
     "Fast DDS profile": "Fast DDS 프로파일",
-    "in ~/.bashrc: export FASTRTPS_DEFAULT_PROFILES_FILE=$(ros2 pkg prefix color_follower)/share/"
-    "color_follower/config/fastdds_robot.xml; export FASTDDS_DEFAULT_PROFILES_FILE="
-    "$FASTRTPS_DEFAULT_PROFILES_FILE (the camera's process must load it too; the launch file sets "
-    "it for the follower and the guard only)":
-        "~/.bashrc에: export FASTRTPS_DEFAULT_PROFILES_FILE=$(ros2 pkg prefix color_follower)/share/"
-        "color_follower/config/fastdds_robot.xml; export FASTDDS_DEFAULT_PROFILES_FILE="
-        "$FASTRTPS_DEFAULT_PROFILES_FILE (카메라 프로세스도 이 프로파일을 읽어야 합니다. launch 파일은 "
-        "팔로워와 가드에만 설정합니다)",
+    "in every shell on the robot, the camera's first: export FASTRTPS_DEFAULT_PROFILES_FILE="
+    "$(ros2 pkg prefix color_follower)/share/color_follower/config/fastdds_robot.xml; export "
+    "FASTDDS_DEFAULT_PROFILES_FILE=$FASTRTPS_DEFAULT_PROFILES_FILE (the launch file sets them "
+    "for the follower and the guard only)":
+        "로봇의 모든 셸에서, 무엇보다 카메라를 띄우는 셸에서: export FASTRTPS_DEFAULT_PROFILES_FILE="
+        "$(ros2 pkg prefix color_follower)/share/color_follower/config/fastdds_robot.xml; export "
+        "FASTDDS_DEFAULT_PROFILES_FILE=$FASTRTPS_DEFAULT_PROFILES_FILE (launch 파일은 팔로워와 가드에만 "
+        "설정합니다)",
     "ok": "정상",
     "FIX": "고칠 것",
     "camera topic": "카메라 토픽",
