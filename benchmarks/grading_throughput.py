@@ -6,7 +6,9 @@
 Every student hands in the reference solution (with every 5th one a typical mistake), graded
 the way a class is (`autograde --jobs 2`, sandbox on when this machine can give it). Printed:
 seconds per submission for each exercise, and the wall time for the whole class. Default: a
-class of 40 x the five exercises.
+class of 40 x the five exercises. The results, with the machine they ran on, are written to
+benchmarks/results/grading_throughput.json (colorlab.tools.machine), which the docs' benchmarks
+page is built from.
 """
 
 from __future__ import annotations
@@ -18,6 +20,8 @@ from pathlib import Path
 
 import colorlab_grading as grading
 import nbformat
+
+from colorlab.tools import machine
 
 NAMES = ["ahn", "baek", "cho", "choi", "han", "hwang", "jang", "jeon", "jung", "kang", "kim", "ko",
          "kwon", "lee", "lim", "moon", "nam", "oh", "park", "ryu", "seo", "shin", "song", "yang",
@@ -49,10 +53,12 @@ def main(n: int = 40, assignments: list[str] | None = None, jobs: int = 2) -> in
     assignments = assignments or sorted(p.name for p in grading.EXERCISES.iterdir() if p.is_dir())
     from colorlab_grading import sandbox
 
+    before = machine.machine_info(machine.LIBRARIES)
     caps = sandbox.check(jobs)
     print(f"{n} students x {len(assignments)} exercise(s), --jobs {jobs}, sandbox "
           f"{'on' if caps.ok else 'OFF (' + '; '.join(caps.missing) + ')'}")
     total = 0.0
+    rows = []
     with tempfile.TemporaryDirectory() as tmp:
         course = grading.course_at(Path(tmp) / "course")
         grading.release(course, assignments)
@@ -67,10 +73,16 @@ def main(n: int = 40, assignments: list[str] | None = None, jobs: int = 2) -> in
             total += wall
             full = sum(r.score == r.max_score for r in results)
             flagged = sum(bool(r.attention) for r in results)
+            rows.append({"assignment": a, "wall_s": wall, "per_submission_s": wall / n,
+                         "full_marks": full, "flagged": flagged})
             print(f"  {a:<16} {wall:7.1f} s  {wall / n:5.2f} s per submission  "
                   f"({full} full marks, {n - full} partial, {flagged} flagged)")
     print(f"  class of {n} x {len(assignments)}: {total:.0f} s ({total / 60:.1f} min), "
           f"{total / (n * len(assignments)):.2f} s per submission")
+    out = machine.write_record("grading_throughput", {
+        "students": n, "jobs": jobs, "sandbox": caps.ok, "assignments": rows, "total_s": total,
+        "per_submission_s": total / (n * len(assignments))}, machine=before)
+    print(f"  results: {out}")
     return 0
 
 

@@ -15,7 +15,7 @@ import tempfile
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
-EXTRAS = "lab,grading,hub,bags,ros-testing,dev"
+EXTRAS = "lab,grading,hub,bags,ros-testing,dev,docs"
 
 
 def freeze(python: str) -> tuple[str, dict[str, str]]:

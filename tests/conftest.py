@@ -11,6 +11,41 @@ import pytest
 ROOT = Path(__file__).resolve().parents[1]
 PKG = ROOT / "robot" / "color_follower"
 
+# `./kit test` runs the suite on two pytest-xdist workers with --dist loadgroup: each group runs
+# on one worker, in collection order. A test file is a group of its own (so its module fixtures
+# are built once), except these, which share a set-up or must not overlap:
+GROUPS = {
+    # one ROS domain counter (rosharness.next_domain) and one colcon build for the whole session
+    "ros": ("tests/ros/", "tests/test_robot_package.py", "robot/color_follower/test/"),
+    # the site is built from the lessons the notebook test executed (build/executed/)
+    "lessons": ("tests/test_notebooks.py", "tests/test_site.py"),
+}
+# Longest groups first, so that the two workers finish close together (seconds on 2 cores, from
+# `./kit test --durations=0`; the rest follow in file order).
+FIRST = ("ros", "lessons", "tests/test_hub.py", "tests/test_grading_mutations.py",
+         "tests/test_grading_sandbox.py", "tests/test_grading.py", "tests/test_browser.py")
+
+
+def _group(item: pytest.Item) -> str:
+    rel = Path(str(item.fspath)).resolve().relative_to(ROOT).as_posix()
+    for name, prefixes in GROUPS.items():
+        if rel.startswith(prefixes):
+            return name
+    return rel
+
+
+def pytest_collection_modifyitems(config, items):
+    """Mark each test with its xdist group, and put the longest groups first."""
+    groups = {}
+    for item in items:
+        try:
+            groups[item] = _group(item)
+        except ValueError:                      # a test outside the checkout
+            groups[item] = str(item.fspath)
+        item.add_marker(pytest.mark.xdist_group(groups[item]))
+    rank = {g: i for i, g in enumerate(FIRST)}
+    items.sort(key=lambda it: rank.get(groups[it], len(rank)))     # stable: file order kept within
+
 
 def _colcon_build(tmp_path_factory, *extra: str) -> Path:
     ws = tmp_path_factory.mktemp("ws")

@@ -20,3 +20,28 @@ def test_profile_times_every_stage_of_both_and_the_cli_prints_it(capsys):
     assert p["flip"][0] == 0 and p["flip"][1] > 0                # the follower flips no frame
     text = bench.profile_report(p)
     assert "x lecture" in text and all(s in text for s in bench.STAGES)
+
+
+def test_a_result_record_names_the_machine_and_reads_back(tmp_path):
+    import json
+    import os
+
+    import numpy as np
+    import pytest
+
+    from colorlab.tools import machine
+    from colorlab.tools.cli import build_parser
+
+    out = machine.write_record("bench", {"follower": {"step_ms": 0.5}}, tmp_path / "bench.json")
+    rec = machine.read_records(tmp_path)["bench"]
+    assert rec["results"] == {"follower": {"step_ms": 0.5}} and rec["when"].endswith("+00:00")
+    m = rec["machine"]
+    assert m["cpu"] and m["cores"] == os.cpu_count() and 1 <= m["usable_cores"] <= m["cores"]
+    assert len(m["load_average"]) == 3 and len(m["load_average_end"]) == 3
+    assert m["versions"]["numpy"] == np.__version__ and m["python"].count(".") == 2
+    (tmp_path / "other.json").write_text(json.dumps({"results": {}}))
+    with pytest.raises(ValueError, match="not a benchmark record"):
+        machine.read_records(tmp_path)
+    assert json.loads(out.read_text())["benchmark"] == "bench"
+    assert build_parser().parse_args(["bench", "--json"]).json == ""          # the default path
+    assert build_parser().parse_args(["bench"]).json is None

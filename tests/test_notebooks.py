@@ -20,6 +20,9 @@ import colorlab as cl
 from colorlab.tools import i18n
 
 ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / "docs"))
+import sitebuild as site  # noqa: E402  (docs/sitebuild.py: where executed lessons are kept for the site)
+
 NOTEBOOKS = sorted((ROOT / "notebooks").glob("*.ipynb"))
 KOREAN = sorted((ROOT / "notebooks" / "ko").glob("*.ipynb"))
 ALL = NOTEBOOKS + KOREAN
@@ -204,6 +207,7 @@ def test_notebook_runs_headless(path, tmp_path, monkeypatch):
         assert not english, "English the kit showed in a Korean lesson:\n" + "\n".join(
             f"  {sorted(set(ws))} in {line.strip()[:160]!r}" for line, ws in english[:25])
     KOREAN_OUTPUT[_id(path)] = text
+    site.keep_executed(path, nb)                    # the course site is built from this run (test_site.py)
 
 
 # Words that stay English in a Korean lesson: identifiers of the library, OpenCV, ROS and Python,

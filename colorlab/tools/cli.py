@@ -88,19 +88,33 @@ def cmd_detect(args: argparse.Namespace) -> int:
 
 
 def cmd_bench(args: argparse.Namespace) -> int:
-    from . import bench
-    print(bench.report(bench.run(repeats=args.repeats)))
+    from . import bench, machine
+
+    before = machine.machine_info()
+    results: dict = {"follower": bench.run(repeats=args.repeats)}
+    print(bench.report(results["follower"]))
     if args.profile:
-        print(bench.profile_report(bench.profile(repeats=args.repeats)))
+        results["profile"] = {s: {"follower_ms": a, "lecture_ms": b}
+                              for s, (a, b) in bench.profile(repeats=args.repeats).items()}
+        print(bench.profile_report({s: (v["follower_ms"], v["lecture_ms"])
+                                    for s, v in results["profile"].items()}))
     if args.sim:
         print("simulator, a 30 s scenario (red ball 1.5 m at 20 degrees), run to the end:")
+        results["sim"] = []
         for label, wall, ratio, cpu_ratio in bench.sim_speed():
+            results["sim"].append({"setting": label, "wall_s": wall, "real_time_factor": ratio,
+                                   "per_cpu_second": cpu_ratio})
             print(f"  {label:<40} {wall:5.1f} s wall   {ratio:4.1f} x real time "
                   f"({cpu_ratio:4.1f} x per CPU second)")
+        results["sweep"] = []
         for scale in (0.25, 0.5):
             wall, cpu = bench.sweep_seconds(render_scale=scale)
+            results["sweep"].append({"render_scale": scale, "wall_s": wall, "cpu_s": cpu})
             where = "as lesson 05 renders" if scale == 0.25 else "at the default render"
             print(f"  10-gain sweep, 6 s each, {where:<21} {wall:5.1f} s wall   ({cpu:4.1f} s CPU)")
+    if args.json is not None:
+        out = machine.write_record("bench", results, args.json or None, machine=before)
+        print(f"results: {out}")
     return 0
 
 
@@ -383,6 +397,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--sim", action="store_true", help="also time 30 s simulator runs")
     p.add_argument("--profile", action="store_true",
                    help="also time one Follower.step stage by stage beside the lecture's")
+    p.add_argument("--json", nargs="?", const="", default=None, metavar="PATH",
+                   help="also write the results with the machine's CPU, cores, load and versions "
+                        "(default PATH: benchmarks/results/bench.json)")
     p.set_defaults(func=cmd_bench)
     return parser
 

@@ -1,0 +1,206 @@
+"""The course site (`./kit docs`): built once with warnings as errors, then opened as a reader would.
+
+It runs after tests/test_notebooks.py on the same worker (tests/conftest.py), so it builds from the
+lessons that test executed instead of running them again.
+"""
+
+from __future__ import annotations
+
+import json
+import re
+import sys
+from html.parser import HTMLParser
+from pathlib import Path
+from urllib.parse import unquote, urlsplit
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / "docs"))
+import sitebuild  # noqa: E402
+
+pytest.importorskip("sphinx")
+pytest.importorskip("myst_nb")
+
+# every page a reader is sent to, in both languages (lessons and exercises are generated)
+GUIDES = ["index", "student", "instructor", "security", "robot", "challenge", "architecture",
+          "contributing", "benchmarks", "changelog", "lessons/index", "exercises/index"]
+FENCE = re.compile(r"^(```|~~~)([^\n]*)\n(.*?)^\1[ \t]*$", re.S | re.M)
+
+
+def _code_blocks(path: Path) -> list[tuple[str, str]]:
+    """(language, code) of every fenced code block; directives (```{toctree}) are not code."""
+    return [(info.strip(), body) for _, info, body in FENCE.findall(path.read_text(encoding="utf-8"))
+            if not info.strip().startswith("{")]
+
+
+class _Page(HTMLParser):
+    """The ids, the links and the text of one HTML page."""
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.ids: set[str] = set()
+        self.links: list[str] = []
+        self.text: list[str] = []
+        self.classes: list[str] = []
+
+    def handle_starttag(self, tag, attrs):
+        a = dict(attrs)
+        if a.get("id"):
+            self.ids.add(a["id"])
+        if a.get("name") and tag == "a":
+            self.ids.add(a["name"])
+        for key in ("href", "src"):
+            if a.get(key) and not (tag == "link" and a.get("rel") in ("preload", "prefetch")):
+                self.links.append(a[key])
+        self.classes += (a.get("class") or "").split()
+
+    def handle_data(self, data):
+        self.text.append(data)
+
+
+def _parse(path: Path) -> _Page:
+    p = _Page()
+    p.feed(path.read_text(encoding="utf-8"))
+    return p
+
+
+@pytest.fixture(scope="module")
+def site(tmp_path_factory):
+    out = tmp_path_factory.mktemp("site")
+    sitebuild.build(out, log=lambda m: None)
+    pages = {p: _parse(p) for p in out.rglob("*.html")}
+    return out, pages
+
+
+def test_every_guide_and_lesson_is_built_in_both_languages(site):
+    out, _ = site
+    lessons = sorted(p.stem for p in (ROOT / "notebooks").glob("[0-9][0-9]_*.ipynb"))
+    exercises = sorted(p.name for p in (ROOT / "exercises").iterdir() if p.is_dir())
+    assert len(lessons) == 9 and len(exercises) >= 5
+    for lang in ("en", "ko"):
+        for page in GUIDES + [f"lessons/{n}" for n in lessons] + [f"exercises/{n}" for n in exercises]:
+            assert (out / lang / f"{page}.html").is_file(), f"{lang}/{page} missing"
+    assert (out / "index.html").is_file()
+
+
+def test_the_hand_written_pages_exist_in_both_languages_with_the_same_code_blocks():
+    def source(lang, name):
+        if lang == "en" and name == "contributing.md":
+            return ROOT / "CONTRIBUTING.md"
+        return ROOT / "docs" / lang / name
+
+    names = {p.name for p in (ROOT / "docs" / "en").glob("*.md")} | {"contributing.md"}
+    assert names == {p.name for p in (ROOT / "docs" / "ko").glob("*.md")}
+    assert sum(len(_code_blocks(source("en", n))) for n in names) > 10
+    for name in sorted(names):
+        en, ko = (_code_blocks(source(lang, name)) for lang in ("en", "ko"))
+        assert en == ko, f"{name}: the Korean page's code blocks differ from the English ones"
+
+
+def test_every_internal_link_and_anchor_resolves(site):
+    out, pages = site
+    broken = []
+    for page, parsed in pages.items():
+        if "_static" in page.parts:                 # the theme's own templates, not pages
+            continue
+        for link in parsed.links:
+            parts = urlsplit(link)
+            if parts.scheme or link.startswith(("//", "mailto:")):
+                assert parts.scheme in ("http", "https", "mailto"), link
+                continue
+            target = (page.parent / unquote(parts.path)).resolve() if parts.path else page
+            if target.is_dir():
+                target = target / "index.html"
+            if not target.exists():
+                broken.append(f"{page.relative_to(out)}: {link}")
+            elif parts.fragment and target.suffix == ".html":
+                ids = pages[target].ids if target in pages else _parse(target).ids
+                if unquote(parts.fragment) not in ids:
+                    broken.append(f"{page.relative_to(out)}: {link} (no such anchor)")
+    assert not broken, broken[:10]
+
+
+def test_every_page_switches_to_the_same_page_in_the_other_language(site):
+    out, pages = site
+    for page, parsed in pages.items():
+        rel = page.relative_to(out)
+        if (len(rel.parts) < 2 or rel.parts[0] not in ("en", "ko") or "_static" in rel.parts
+                or rel.name in ("search.html", "genindex.html")):
+            continue
+        other = {"en": "ko", "ko": "en"}[rel.parts[0]]
+        switch = [link for link in parsed.links if link.endswith(Path(*rel.parts[1:]).as_posix())
+                  and f"/{other}/" in "/" + link]
+        assert switch, f"{rel}: no language switch"
+        assert (page.parent / switch[0]).resolve() == (out / other / Path(*rel.parts[1:])).resolve()
+
+
+def test_the_lessons_show_their_figures_and_widgets_as_pictures(site):
+    out, pages = site
+    for lang, note in (("en", "live widget"), ("ko", "움직이는 위젯")):
+        for page in sorted((out / lang / "lessons").glob("0[0-9]_*.html")):
+            assert any("/_images/" in "/" + s or s.startswith("data:image") for s in pages[page].links), \
+                f"{page.name}: a lesson without pictures"
+        tuner = out / lang / "lessons" / "01_hsv.html"
+        text = tuner.read_text(encoding="utf-8")
+        assert note in text and "widget-view+json" not in text
+        at = text.index('class="colorlab-widget-note"')
+        assert "<img" in text[at - 2000: at], "the tuner's picture is not shown above its note"
+
+
+def _master_lines(marker: str) -> list[str]:
+    out = []
+    for nb in (ROOT / "exercises").glob("*/*.ipynb"):
+        for cell in json.loads(nb.read_text())["cells"]:
+            inside = False
+            for line in "".join(cell["source"]).splitlines():
+                if f"BEGIN {marker}" in line:
+                    inside = True
+                elif f"END {marker}" in line:
+                    inside = False
+                elif inside and len(line.strip()) > 25:
+                    out.append(line.strip())
+    return out
+
+
+def test_no_solution_or_hidden_test_reaches_the_site(site):
+    out, pages = site
+    secrets = _master_lines("SOLUTION") + _master_lines("HIDDEN TESTS")
+    assert secrets, "the masters' solutions were not found"
+    text = "\n".join(p.read_text(encoding="utf-8", errors="replace") for p in out.rglob("*")
+                     if p.is_file() and p.suffix in (".html", ".txt", ".js", ".json", ".ipynb"))
+    import html
+
+    text = html.unescape(text)
+    leaked = [s for s in secrets if s in text]
+    assert not leaked, leaked[:3]
+    for lang, words in (("en", ("Exercise", "60 seconds")), ("ko", ("과제", "60초"))):
+        for ex in ("ex1_hsv_masks", "ex4_control"):
+            statement = "".join(pages[out / lang / "exercises" / f"{ex}.html"].text)
+            assert all(w in statement for w in words), f"{lang}/{ex}: the statement is not there"
+
+
+def test_the_build_refuses_a_statement_or_a_site_that_holds_a_solution(tmp_path):
+    nb = json.loads((ROOT / "exercises" / "ex4_control" / "control.ipynb").read_text())
+    md = next(c for c in nb["cells"] if c["cell_type"] == "markdown")
+    md["source"] = "".join(md["source"]) + "\n### BEGIN SOLUTION\nanswer\n### END SOLUTION\n"
+    bad = tmp_path / "exercises" / "ex4_control" / "control.ipynb"
+    bad.parent.mkdir(parents=True)
+    bad.write_text(json.dumps(nb))
+    with pytest.raises(ValueError, match="BEGIN SOLUTION"):
+        sitebuild.exercise_page(bad, "en", root=tmp_path)
+    (tmp_path / "page.html").write_text("<p>### BEGIN HIDDEN TESTS</p>")
+    with pytest.raises(SystemExit, match="page.html"):
+        sitebuild._refuse_secrets(tmp_path)
+
+
+def test_the_benchmarks_page_names_the_machine_of_each_result(site):
+    from colorlab.tools import machine
+
+    out, pages = site
+    records = machine.read_records()
+    text = "".join(pages[out / "en" / "benchmarks.html"].text)
+    for rec in records.values():
+        assert rec["machine"]["cpu"] in text
+    if "bench" in records:
+        assert any((out / "en" / "_images").glob("bench_ratio_en*.png"))
