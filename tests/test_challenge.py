@@ -137,3 +137,29 @@ def test_leaderboard_page_and_csvs_in_korean(class_run):
     eps = list(csv.DictReader(open(tmp / "board" / "episodes.csv", encoding="utf-8")))
     assert len(eps) == 6 and {e["scenario"] for e in eps} == {"red, near"}
     assert json.loads(json.dumps(eps[0]))["collided"] == "False"
+
+
+EX6 = ROOT / "exercises" / "ex6_challenge" / "challenge.ipynb"
+
+
+def test_ex6_preview_scores_the_answer_and_resets_its_state_before_each_scenario(tmp_path):
+    from colorlab.classroom.challenge import challenge_preview, preview_table, show_scenarios
+    from colorlab.policy import load_policy
+    from colorlab.tools.export import export
+
+    team = export(EX6, tmp_path / "team.py", student="s").path
+    decide = load_policy(team)
+    state = decide.__globals__["STATE"]
+    assert state == {"lost": 0, "last_turn": 0.5}
+    lost = next(c for c in PUBLIC if c.goal == "stay")
+    ahead = replace(PUBLIC[0], duration_s=12.0)
+    eps = challenge_preview(decide, [lost, ahead], animate=False, display=False)
+    assert decide.__globals__["STATE"]["lost"] == 0          # set back before 'ahead' ran
+    assert eps[0].metrics["reached"] and eps[1].metrics["reached"]   # searched 5 s, then stayed
+    assert eps[0].metrics["time_to_stop_s"] > 4.0
+    table = preview_table(eps, "ko")
+    assert "| 공이 없음 | 예 |" in table and "2개 중 2개 도달" in table
+    show_scenarios(PUBLIC[:2], lang="ko")
+    import matplotlib.pyplot as plt
+    assert plt.get_fignums(), "show_scenarios drew nothing"
+    plt.close("all")
