@@ -107,6 +107,38 @@ def test_colcon_build_installs_node_library_launch_and_config(workspace):
         assert not (sp / "colorlab" / absent).exists() and not (sp / absent).exists()
 
 
+# import name -> rosdep key, for what the installed package imports outside the standard library
+ROSDEP = {"cv2": "python3-opencv", "numpy": "python3-numpy", "yaml": "python3-yaml"}
+# exec_depends that no import shows: the command that runs the launch file
+COMMANDS = {"ros2launch"}
+
+
+def test_package_xml_declares_exactly_what_the_installed_package_imports(workspace):
+    """Every import of the installed code (package, linked pipeline, launch file; function-level
+    imports too) outside the standard library is an exec_depend, and every exec_depend is used."""
+    import xml.etree.ElementTree as ET
+
+    sp = site_packages(workspace)
+    share = workspace / "install" / "color_follower" / "share" / "color_follower"
+    files = [*(sp / "color_follower").glob("*.py"), *(sp / "colorlab").glob("*.py"),
+             *(share / "launch").glob("*.py")]
+    imported = set()
+    for f in files:
+        for n in ast.walk(ast.parse(f.read_text())):
+            if isinstance(n, ast.Import):
+                imported |= {a.name.split(".")[0] for a in n.names}
+            elif isinstance(n, ast.ImportFrom) and n.level == 0:
+                imported.add(n.module.split(".")[0])
+    needed = {ROSDEP.get(m, m) for m in imported
+              if m not in sys.stdlib_module_names and m not in ("color_follower", "colorlab")}
+    root = ET.parse(share / "package.xml").getroot()
+    declared = {e.text.strip() for e in root.iter("exec_depend")}
+    assert needed - declared == set(), "imported but not declared in package.xml"
+    assert declared - needed == COMMANDS, "declared in package.xml but never imported"
+    tests = {e.text.strip() for e in root.iter("test_depend")}
+    assert {"python3-pytest", "ament_flake8", "ament_pep257"} <= tests
+
+
 SYMLINK_PROBE = """
 import sys, colorlab, color_follower
 from colorlab import Follower

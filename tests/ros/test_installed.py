@@ -69,3 +69,46 @@ def test_installed_guard_and_profile_stop_the_robot_after_a_sigkill(workspace, t
         for f in logs:
             f.close()
     assert "relaying /color_follower/cmd_vel to /cmd_vel" in (tmp_path / "guard.log").read_text()
+
+
+def test_installed_preflight_runs_on_the_robot_with_its_camera(workspace, tmp_path):
+    """`ros2 run color_follower preflight` from the install space alone (no colorlab.tools there):
+    every check runs, the camera's is answered from a live rgb8 topic with padded rows."""
+    import threading
+    import time
+
+    domain = next_domain()
+    env = ros_env(domain)
+    sp = site_packages(workspace)
+    env["PYTHONPATH"] = str(sp)
+    prefix = workspace / "install" / "color_follower"
+    env.update(FASTRTPS_DEFAULT_PROFILES_FILE=str(prefix / "share" / "color_follower" / "config"
+                                                  / "fastdds_robot.xml"))
+    env["FASTDDS_DEFAULT_PROFILES_FILE"] = env["FASTRTPS_DEFAULT_PROFILES_FILE"]
+    assert not (sp / "colorlab" / "tools").exists()
+    t = Tester(domain)
+    frame = frame_fields("red", 10.0)
+    stop = threading.Event()
+
+    def camera():
+        while not stop.is_set():
+            t.publish(frame)
+            time.sleep(0.1)
+
+    thread = threading.Thread(target=camera, daemon=True)
+    thread.start()
+    try:
+        run = subprocess.run([sys.executable, str(prefix / "lib" / "color_follower" / "preflight"),
+                              "--listen", "2", "--ros-args", "-r", "__node:=preflight"],
+                             env=env, cwd=tmp_path, capture_output=True, text=True, timeout=60)
+    finally:
+        stop.set()
+        thread.join(timeout=2)
+        t.close()
+    out = run.stdout
+    assert "[ok  ] pipeline: a red disc is tracked" in out, out + run.stderr
+    assert "[ok  ] camera topic: rgb8 320x240" in out and "rows padded" in out, out
+    assert "[ok  ] Fast DDS profile:" in out and "[ok  ] ROS_DOMAIN_ID:" in out, out
+    # the tests keep discovery on this host: the one check a robot would pass and this cannot
+    assert "[FIX ] discovery: limited to this machine" in out, out
+    assert "7 of 8 checks passed" in out and run.returncode == 1, out
