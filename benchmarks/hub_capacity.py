@@ -17,7 +17,6 @@ import os
 import statistics
 import sys
 import time
-import uuid
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -46,58 +45,6 @@ def pss_of_uid(uid: int) -> int:
         except OSError:
             continue
     return total
-
-
-async def run_cells(hub, user: str, cells: list[str], timeout: float = 300) -> float:
-    """Start a kernel on `user`'s server, run `cells` over the kernel websocket; seconds taken."""
-    from tornado.httpclient import HTTPRequest
-    from tornado.websocket import websocket_connect
-
-    r = hub.api_raw("POST", f"/user/{user}/api/kernels", json={"name": "python3"})
-    assert r.status_code == 201, r.text
-    kid = r.json()["id"]
-    ws_url = f"ws://127.0.0.1:{hub.port}/user/{user}/api/kernels/{kid}/channels"
-    ws = await websocket_connect(HTTPRequest(ws_url, headers={"Authorization": f"token {hub.token}"}))
-    t0 = time.monotonic()
-    for code in cells:
-        msg_id = uuid.uuid4().hex
-        ws.write_message(
-            json.dumps(
-                {
-                    "header": {
-                        "msg_id": msg_id,
-                        "msg_type": "execute_request",
-                        "username": user,
-                        "session": kid,
-                        "version": "5.3",
-                    },
-                    "parent_header": {},
-                    "metadata": {},
-                    "channel": "shell",
-                    "content": {
-                        "code": code,
-                        "silent": False,
-                        "store_history": True,
-                        "user_expressions": {},
-                        "allow_stdin": False,
-                    },
-                }
-            )
-        )
-        deadline = time.monotonic() + timeout
-        while True:
-            raw = await asyncio.wait_for(ws.read_message(), max(1.0, deadline - time.monotonic()))
-            if raw is None:
-                raise RuntimeError(f"{user}: kernel websocket closed")
-            m = json.loads(raw)
-            if m.get("parent_header", {}).get("msg_id") != msg_id:
-                continue
-            if m["msg_type"] == "error":
-                raise RuntimeError(f"{user}: {m['content']['ename']}: {m['content']['evalue']}")
-            if m["msg_type"] == "execute_reply":
-                break
-    ws.close()
-    return time.monotonic() - t0
 
 
 def pct(xs: list[float], q: float) -> float:
@@ -137,7 +84,7 @@ def main(n: int = 8) -> int:
         cells = first_cells()
 
         async def everyone():
-            return await asyncio.gather(*(run_cells(hub, s, cells) for s in hub.students))
+            return await asyncio.gather(*(hubharness.run_cells(hub, s, cells) for s in hub.students))
 
         t_cells = time.monotonic()
         ran = asyncio.run(everyone())

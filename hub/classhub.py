@@ -1,7 +1,10 @@
 """The class hub: one server, JupyterHub + nbgrader's exchange, every student a real Unix user.
 
     ./kit hub install [--root DIR]           exchange, course, lesson repositories, configs (as root)
-    ./kit hub add-students ROSTER.csv        Unix accounts (home 0700) + lesson language: `name,lang`
+    ./kit hub add-students ROSTER.csv        Unix accounts (home: a volume of its own, 0700) + lesson
+                                             language (`name,lang`); prints each new student's
+                                             one-time claim code, to hand out
+    ./kit hub new-code NAME                  a new claim code (a forgotten password; the old one ends)
     ./kit hub start                          JupyterHub on 127.0.0.1:8000 (COLORLAB_HUB_IP to change)
     ./kit hub update-lessons                 new lesson versions; students keep their edits
     ./kit hub release|collect|autograde|feedback ASSIGNMENT
@@ -53,6 +56,8 @@ class Layout:
         self.instructor_config = self.root / "config" / "instructor"
         self.bin = self.root / "bin"
         self.settings_file = self.root / "hub.json"
+        self.volumes = self.root / "volumes"  # the students' home images, root only
+        self.roster = self.state / "roster.json"  # claim codes and password hashes, root only
 
     def settings(self) -> dict:
         return json.loads(self.settings_file.read_text())
@@ -183,6 +188,7 @@ def install(
     instructor: str = "instructor",
     env: str | None = None,
     protect_checkout: bool = True,
+    disk: str = "1G",
 ) -> Layout:
     """Set up a hub under `root`. `env` is the Python environment the student servers run in
     (default: this one). Idempotent: a second run keeps the gradebook, submissions and homes."""
@@ -272,6 +278,7 @@ def install(
             "instructor": instructor,
             "python": python,
             "course_id": COURSE_ID,
+            "disk": disk,
             "proxy": str(HUB / "proxy" / "node_modules" / ".bin" / "configurable-http-proxy"),
         }
     )
@@ -316,9 +323,12 @@ def _user_missing(name: str) -> bool:
 # --- students -----------------------------------------------------------------------------------
 
 
-def add_students(layout: Layout, roster: list[tuple[str, str]]) -> list[str]:
-    """Unix accounts for a roster of (name, lang); homes 0700. Returns the names created."""
+def add_students(layout: Layout, roster: list[tuple[str, str]]) -> dict[str, str]:
+    """Unix accounts for a roster of (name, lang); each home a volume of its own, 0700.
+    Returns {name: one-time claim code} for the students new to the hub."""
     _need_root()
+    import roster_auth
+    import volumes
     settings = layout.settings()
     created = []
     for name, lang in roster:
@@ -331,10 +341,24 @@ def add_students(layout: Layout, roster: list[tuple[str, str]]) -> list[str]:
         if _user_missing(name):
             subprocess.run(["useradd", "--create-home", "--shell", "/bin/bash", name], check=True)
             created.append(name)
+        if volumes.available() is None:
+            volumes.ensure(name, layout.volumes, volumes.parse_size(settings.get("disk", "1G")))
         os.chmod(pwd.getpwnam(name).pw_dir, 0o700)
         settings["students"][name] = lang
     layout.save(settings)
-    return created
+    codes = roster_auth.Roster(layout.roster)
+    known = codes.names()
+    return {name: codes.new_code(name) for name, _ in roster if name not in known}
+
+
+def new_code(layout: Layout, name: str) -> str:
+    """A fresh claim code for someone on the roster (their password and old code stop working)."""
+    _need_root()
+    import roster_auth
+
+    if name not in layout.settings()["students"] and name != layout.settings()["instructor"]:
+        raise ValueError(f"{name!r} is not on this hub's roster")
+    return roster_auth.Roster(layout.roster).new_code(name)
 
 
 def read_roster(path: str | Path) -> list[tuple[str, str]]:
@@ -366,6 +390,33 @@ def _exchange(layout: Layout, *args: str, timeout: float = 600) -> str:
     return run.stdout + run.stderr
 
 
+def collect(layout: Layout, assignment: str) -> str:
+    """nbgrader's collect on what intake.vet lets through: each submission its writer's, each
+    time the server's. Findings accumulate in the course's attention file for autograde."""
+    import colorlab_grading as grading
+    import intake
+
+    course = grading.Course(layout.course, layout.source)
+    found = intake.vet(
+        layout.exchange / COURSE_ID / "inbound",
+        assignment,
+        set(layout.settings()["students"]),
+        layout.course / "set-aside" / assignment,
+    )
+    staging = intake.stage(found, layout.course / ".staging", COURSE_ID, assignment)
+    try:
+        out = _exchange(layout, "collect", assignment, "--update", f"--Exchange.root={staging}")
+    finally:
+        shutil.rmtree(staging, ignore_errors=True)
+    notes_path = grading.course.attention_file(course, assignment)
+    notes = grading.course.read_attention(course, assignment)
+    for student, lines in found.notes.items():
+        notes[student] = list(dict.fromkeys(notes.get(student, []) + lines))
+    notes_path.parent.mkdir(parents=True, exist_ok=True)
+    notes_path.write_text(json.dumps(notes, indent=1, sort_keys=True))
+    return out + found.report()
+
+
 def instructor(layout: Layout, action: str, assignment: str, jobs: int = 2) -> str:
     """release / collect / autograde / feedback through the exchange."""
     _need_root()
@@ -380,7 +431,7 @@ def instructor(layout: Layout, action: str, assignment: str, jobs: int = 2) -> s
             out = _exchange(layout, "release_assignment", assignment, "--force")
             # released copies are for students: readable by all, in the exchange only
         elif action == "collect":
-            out = _exchange(layout, "collect", assignment, "--update")
+            out = collect(layout, assignment)
         elif action == "autograde":
             out = grading.summary(grading.autograde(course, assignment, jobs=jobs, progress=lambda s: None))
         elif action == "feedback":
@@ -406,8 +457,11 @@ def main(argv: list[str] | None = None) -> int:
     s = sub.add_parser("install")
     s.add_argument("--instructor", default="instructor", help="the instructor's Unix user (created)")
     s.add_argument("--env", help="Python environment for the servers (default: the kit's .venv-hub)")
+    s.add_argument("--disk", default="1G", help="each student's volume (default %(default)s)")
     s = sub.add_parser("add-students")
     s.add_argument("roster", help="CSV: name,lang (lang en or ko; default en)")
+    s = sub.add_parser("new-code")
+    s.add_argument("name")
     sub.add_parser("start")
     sub.add_parser("update-lessons")
     for action in ("release", "collect", "autograde", "feedback"):
@@ -418,11 +472,19 @@ def main(argv: list[str] | None = None) -> int:
     layout = Layout(args.root)
     try:
         if args.cmd == "install":
-            install(layout.root, args.instructor, args.env)
+            install(layout.root, args.instructor, args.env, disk=args.disk)
+            code = new_code(layout, args.instructor) if not layout.roster.exists() else None
             print(f"hub installed in {layout.root}; next: ./kit hub add-students roster.csv, ./kit hub start")
+            if code:
+                print(f"the instructor claims {args.instructor!r} at /hub/claim with the code {code}")
         elif args.cmd == "add-students":
-            made = add_students(layout, read_roster(args.roster))
-            print(f"{len(made)} new account(s): {', '.join(made) or '-'}")
+            codes = add_students(layout, read_roster(args.roster))
+            print(f"{len(codes)} new student(s); hand each their code (they claim at /hub/claim):")
+            print("name,code")
+            for name, code in codes.items():
+                print(f"{name},{code}")
+        elif args.cmd == "new-code":
+            print(f"{args.name},{new_code(layout, args.name)}")
         elif args.cmd == "update-lessons":
             print(f"updated: {', '.join(publish_lessons(layout, message='update')) or 'nothing changed'}")
         elif args.cmd == "start":

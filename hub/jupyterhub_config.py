@@ -4,10 +4,12 @@ Reads the hub's folder from COLORLAB_HUB_ROOT (made by `./kit hub install`) and,
 environment:
     COLORLAB_HUB_IP / COLORLAB_HUB_PORT    where the proxy listens (default 127.0.0.1:8000)
     COLORLAB_HUB_SSL_CERT / _SSL_KEY       TLS for a real host (both, or neither)
-    COLORLAB_HUB_AUTH                      native (default: NativeAuthenticator, the instructor
-                                           approves each sign-up) or shared (one class password
-                                           from COLORLAB_HUB_PASSWORD; tests and a first trial)
+    COLORLAB_HUB_AUTH                      roster (default: each student claims their name with the
+                                           one-time code add-students printed, roster_auth.py) or
+                                           shared (one class password from COLORLAB_HUB_PASSWORD;
+                                           a first trial only: anyone with it is anyone)
     COLORLAB_HUB_MEM / COLORLAB_HUB_CPU    per-student limits (default 1G and 1.0 CPU)
+    COLORLAB_HUB_TASKS                     processes + threads per student (default 512)
     COLORLAB_HUB_CULL                      idle servers stop after this many seconds (default 3600)
 """
 
@@ -17,7 +19,8 @@ import sys
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from spawner import ClassSpawner  # noqa: E402
+import volumes  # noqa: E402
+from spawner import CGROUP, ClassSpawner, apply_limits, enforced, release_limits  # noqa: E402
 
 c = get_config()  # noqa: F821 - provided by JupyterHub
 
@@ -45,19 +48,16 @@ c.JupyterHub.pid_file = str(state / "jupyterhub.pid")
 # --- who may log in ----------------------------------------------------------------------------
 c.Authenticator.allowed_users = set(students) | {instructor}
 c.Authenticator.admin_users = {instructor}
-auth = os.environ.get("COLORLAB_HUB_AUTH", "native")
+c.JupyterHub.template_paths = [str(Path(__file__).resolve().parent / "templates")]
+auth = os.environ.get("COLORLAB_HUB_AUTH", "roster")
 if auth == "shared":
     c.JupyterHub.authenticator_class = "shared-password"
     c.SharedPasswordAuthenticator.user_password = os.environ["COLORLAB_HUB_PASSWORD"]
-elif auth == "native":
-    c.JupyterHub.authenticator_class = "native"
-    c.NativeAuthenticator.open_signup = False  # the instructor approves at /hub/authorize
-    c.NativeAuthenticator.minimum_password_length = 10
-    c.NativeAuthenticator.check_common_password = True
-    c.NativeAuthenticator.allowed_failed_logins = 5
-    c.NativeAuthenticator.seconds_before_next_try = 60
+elif auth == "roster":
+    c.JupyterHub.authenticator_class = "roster_auth.RosterAuthenticator"
+    c.RosterAuthenticator.store = str(state / "roster.json")
 else:
-    raise ValueError(f"COLORLAB_HUB_AUTH={auth!r}: use 'native' (a class) or 'shared' (a trial)")
+    raise ValueError(f"COLORLAB_HUB_AUTH={auth!r}: use 'roster' (a class) or 'shared' (a trial)")
 
 # --- each server: the student's own Unix user, limits, lessons, the right nbgrader tabs ----------
 c.JupyterHub.spawner_class = ClassSpawner
@@ -66,6 +66,12 @@ c.Spawner.default_url = "/lab"
 c.Spawner.notebook_dir = "~"
 c.Spawner.mem_limit = os.environ.get("COLORLAB_HUB_MEM", "1G")
 c.Spawner.cpu_limit = float(os.environ.get("COLORLAB_HUB_CPU", "1.0"))
+c.ClassSpawner.tasks_limit = int(os.environ.get("COLORLAB_HUB_TASKS", "512"))
+c.ClassSpawner.students = sorted(students)
+c.ClassSpawner.volume_store = str(root / "volumes")
+c.ClassSpawner.volume_size = settings.get("disk", "1G")
+c.ClassSpawner.keep = [str(root), str(Path(python).parent.parent)]
+c.ClassSpawner.writable = [str(root / "exchange" / settings.get("course_id", "colorlab") / "inbound")]
 c.Spawner.start_timeout = int(os.environ.get("COLORLAB_HUB_START_TIMEOUT", "120"))
 c.Spawner.http_timeout = int(os.environ.get("COLORLAB_HUB_START_TIMEOUT", "120"))
 c.Spawner.env_keep = ["LANG", "LC_ALL", "MPLBACKEND"]
@@ -94,6 +100,29 @@ def _pre_spawn(spawner) -> None:
 
 c.Spawner.pre_spawn_hook = _pre_spawn
 
+
+
+def _say_what_is_enforced() -> None:
+    """At start, in the hub's log: which per-student limits this machine really enforces."""
+    probe = f"{GROUP_PROBE}{os.getpid()}"
+    dirs = apply_limits(probe, 2**30, 1.0, tasks=64)
+    held = enforced(dirs)
+    release_limits(dirs)
+    disk = volumes.available()
+    print(
+        "[colorlab] per-student limits: "
+        + ", ".join(f"{k} {'enforced' if ok else 'NOT enforced (no cgroup)'}" for k, ok in held.items())
+        + f", processes RLIMIT_NPROC {c.ClassSpawner.tasks_limit}"
+        + (f", disk NOT limited ({disk})" if disk else f", disk {c.ClassSpawner.volume_size} volume each")
+        + f" (cgroups under {CGROUP})",
+        file=sys.stderr,
+        flush=True,
+    )
+
+
+GROUP_PROBE = "colorlab-probe-"
+_say_what_is_enforced()
+
 # --- idle culling ------------------------------------------------------------------------------
 c.JupyterHub.load_roles = [
     {
@@ -110,7 +139,7 @@ c.JupyterHub.services = [
             "-m",
             "jupyterhub_idle_culler",
             f"--timeout={int(os.environ.get('COLORLAB_HUB_CULL', '3600'))}",
-            "--cull-every=60",
+            f"--cull-every={int(os.environ.get('COLORLAB_HUB_CULL_EVERY', '60'))}",
         ],
     }
 ]

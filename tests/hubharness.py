@@ -7,7 +7,9 @@ by ./kit from a system Python every user may run). `missing()` says what is abse
 
 from __future__ import annotations
 
+import asyncio
 import grp
+import json
 import os
 import pwd
 import secrets
@@ -19,6 +21,7 @@ import subprocess
 import sys
 import tempfile
 import time
+import uuid
 from pathlib import Path
 
 import requests
@@ -27,6 +30,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "hub"))
 import classhub  # noqa: E402
 import spawner  # noqa: E402
+import volumes  # noqa: E402
 
 HUB_ENV = ROOT / ".venv-hub"
 PROXY = ROOT / "hub" / "proxy" / "node_modules" / ".bin" / "configurable-http-proxy"
@@ -54,7 +58,17 @@ def free_port() -> int:
 class Hub:
     """install -> add students -> start; `close()` undoes all of it (users, homes, cgroups, modes)."""
 
-    def __init__(self, n_students: int, langs: tuple[str, ...] = ("en",), mem: str = "1G", cpu: float = 1.0):
+    def __init__(
+        self,
+        n_students: int,
+        langs: tuple[str, ...] = ("en",),
+        mem: str = "1G",
+        cpu: float = 1.0,
+        disk: str = "256M",
+        tasks: int = 512,
+        cull: int = 3600,
+        cull_every: int = 60,
+    ):
         self.prefix = "clh" + secrets.token_hex(2)
         self.students = [f"{self.prefix}s{i}" for i in range(n_students)]
         self.instructor = f"{self.prefix}t"
@@ -65,17 +79,20 @@ class Hub:
         self.proc: subprocess.Popen | None = None
         self.users = [self.instructor]
         try:
-            self.layout = classhub.install(self.dir, self.instructor, env=str(HUB_ENV))
-            classhub.add_students(
+            self.layout = classhub.install(self.dir, self.instructor, env=str(HUB_ENV), disk=disk)
+            self.users += self.students
+            self.codes = classhub.add_students(
                 self.layout, [(s, langs[i % len(langs)]) for i, s in enumerate(self.students)]
             )
-            self.users += self.students
+            self.codes[self.instructor] = classhub.new_code(self.layout, self.instructor)
             self.port = free_port()
             self.url = f"http://127.0.0.1:{self.port}"
             env = {
                 **os.environ,
-                "COLORLAB_HUB_AUTH": "shared",
-                "COLORLAB_HUB_PASSWORD": self.password,
+                "COLORLAB_HUB_AUTH": "roster",
+                "COLORLAB_HUB_TASKS": str(tasks),
+                "COLORLAB_HUB_CULL": str(cull),
+                "COLORLAB_HUB_CULL_EVERY": str(cull_every),
                 "COLORLAB_HUB_PORT": str(self.port),
                 "COLORLAB_HUB_API_PORT": str(free_port()),
                 "COLORLAB_HUB_PROXY_API_PORT": str(free_port()),
@@ -94,9 +111,34 @@ class Hub:
                 start_new_session=True,
             )
             self.wait(lambda: self.api("GET", "/").status_code == 200, 90, "the hub did not start")
+            for user in self.users:  # each account claimed with its code, as its student would
+                r = self.claim(user, self.codes[user], self.password)
+                assert r.status_code == 200, r.text[-500:]
         except BaseException:
             self.close()
             raise
+
+    # --- the roster's sign-in pages, as a browser without a login would use them ---
+    def form(self, path: str, fields: dict, session: requests.Session | None = None) -> requests.Response:
+        """POST a hub form (GET first, for the xsrf cookie and field) as `session` (or a new one)."""
+        s = session or requests.Session()
+        page = s.get(f"{self.url}/hub/{path}", timeout=30)
+        xsrf = s.cookies.get("_xsrf") or ""
+        import re
+
+        m = re.search(r'name="_xsrf" value="([^"]+)"', page.text)
+        data = {"_xsrf": m.group(1) if m else xsrf, **fields}
+        return s.post(f"{self.url}/hub/{path}", data=data, timeout=30)
+
+    def claim(self, user: str, code: str, password: str) -> requests.Response:
+        fields = {"username": user, "code": code, "password": password, "password2": password}
+        return self.form("claim", fields)
+
+    def login(self, user: str, password: str) -> requests.Session:
+        """A browser-like session logged in as `user` (status in .last)."""
+        s = requests.Session()
+        s.last = self.form("login", {"username": user, "password": password}, s)  # type: ignore[attr-defined]
+        return s
 
     # --- the hub's REST API, as the admin service ---
     def api(self, method: str, path: str, **kw) -> requests.Response:
@@ -196,6 +238,10 @@ class Hub:
                 self.proc.wait(timeout=10)
         for user in self.users:
             _kill_processes_of(user)
+            try:
+                volumes.release(Path(pwd.getpwnam(user).pw_dir), self.layout.volumes / f"{user}.img")
+            except (KeyError, AttributeError):
+                pass
             subprocess.run(["userdel", "--remove", user], capture_output=True)
             spawner.release_limits(spawner.cgroup_dirs(user))
         if show_log:
@@ -210,6 +256,58 @@ class Hub:
                 subprocess.run(["groupdel", classhub.INSTRUCTORS], capture_output=True)
         except KeyError:
             pass
+
+
+async def run_cells(hub, user: str, cells: list[str], timeout: float = 300) -> float:
+    """Start a kernel on `user`'s server, run `cells` over the kernel websocket; seconds taken."""
+    from tornado.httpclient import HTTPRequest
+    from tornado.websocket import websocket_connect
+
+    r = hub.api_raw("POST", f"/user/{user}/api/kernels", json={"name": "python3"})
+    assert r.status_code == 201, r.text
+    kid = r.json()["id"]
+    ws_url = f"ws://127.0.0.1:{hub.port}/user/{user}/api/kernels/{kid}/channels"
+    ws = await websocket_connect(HTTPRequest(ws_url, headers={"Authorization": f"token {hub.token}"}))
+    t0 = time.monotonic()
+    for code in cells:
+        msg_id = uuid.uuid4().hex
+        ws.write_message(
+            json.dumps(
+                {
+                    "header": {
+                        "msg_id": msg_id,
+                        "msg_type": "execute_request",
+                        "username": user,
+                        "session": kid,
+                        "version": "5.3",
+                    },
+                    "parent_header": {},
+                    "metadata": {},
+                    "channel": "shell",
+                    "content": {
+                        "code": code,
+                        "silent": False,
+                        "store_history": True,
+                        "user_expressions": {},
+                        "allow_stdin": False,
+                    },
+                }
+            )
+        )
+        deadline = time.monotonic() + timeout
+        while True:
+            raw = await asyncio.wait_for(ws.read_message(), max(1.0, deadline - time.monotonic()))
+            if raw is None:
+                raise RuntimeError(f"{user}: kernel websocket closed")
+            m = json.loads(raw)
+            if m.get("parent_header", {}).get("msg_id") != msg_id:
+                continue
+            if m["msg_type"] == "error":
+                raise RuntimeError(f"{user}: {m['content']['ename']}: {m['content']['evalue']}")
+            if m["msg_type"] == "execute_reply":
+                break
+    ws.close()
+    return time.monotonic() - t0
 
 
 def _kill_processes_of(user: str) -> None:

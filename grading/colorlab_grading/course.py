@@ -210,6 +210,7 @@ def autograde(course: Course, assignment: str, jobs: int = 2, sandbox: bool | No
         if (course.root / "submitted").is_dir() else []
     problems_file = course.root / "submitted" / f".{assignment}-problems.json"
     problems = json.loads(problems_file.read_text()) if problems_file.exists() else {}
+    intake = read_attention(course, assignment)
     from . import sandbox as sb
     from .checks import BOOKS
     from .scan import scan_notebook
@@ -332,14 +333,52 @@ def autograde(course: Course, assignment: str, jobs: int = 2, sandbox: bool | No
             r.score, r.max_score = 0.0, full
         if r.student in problems:
             r.attention.insert(0, problems[r.student])
+        r.attention[:0] = intake.get(r.student, [])
+    graded = {r.student for r in results}
+    _comment(course, assignment, {s: n for s, n in intake.items() if s in graded})
     for sid, why in problems.items():
-        if sid not in {r.student for r in results}:
+        if sid not in graded:
             results.append(StudentResult(sid, 0.0, full, [why]))
+    for sid, lines in intake.items():  # named in a finding, nothing of theirs graded
+        if sid not in graded and sid not in problems:
+            results.append(StudentResult(sid, None, full, list(lines)))
     elapsed = time.monotonic() - start_all
     progress(f"graded {len(students)} submission(s) in {elapsed:.1f} s "
              f"({len(students) * len(notebooks) / max(elapsed, 1e-9):.2f} notebooks/s), "
              f"sandbox {'on' if use_sandbox else 'OFF'}")
     return sorted(results, key=lambda r: r.student)
+
+
+def attention_file(course: Course, assignment: str) -> Path:
+    """Findings made before grading (the class hub's intake: forgeries, claimed times), as
+    {student: [line, ...]}; autograde shows them and writes them into the gradebook."""
+    return course.root / "submitted" / f".{assignment}-intake.json"
+
+
+def read_attention(course: Course, assignment: str) -> dict[str, list[str]]:
+    f = attention_file(course, assignment)
+    return json.loads(f.read_text()) if f.exists() else {}
+
+
+def _comment(course: Course, assignment: str, notes: dict[str, list[str]]) -> None:
+    """Each graded student's findings, at the head of the first comment of each notebook in the
+    gradebook (formgrader and the feedback show it)."""
+    if not notes:
+        return
+    from nbgrader.api import Gradebook, MissingEntry
+
+    with Gradebook(f"sqlite:///{course.root / 'gradebook.db'}") as gb:
+        for sid, lines in notes.items():
+            try:
+                sub = gb.find_submission(assignment, sid)
+            except MissingEntry:
+                continue
+            text = "\n".join(f"colorlab: {line}" for line in lines)
+            for nb in sub.notebooks:
+                if nb.comments:
+                    first = min(nb.comments, key=lambda c: c.name)
+                    first.auto_comment = f"{text}\n\n{first.auto_comment or ''}".rstrip()
+            gb.db.commit()
 
 
 def _zero_failed(course: Course, assignment: str, failed: dict[str, str]) -> None:
