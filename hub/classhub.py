@@ -342,7 +342,8 @@ def add_students(layout: Layout, roster: list[tuple[str, str]]) -> dict[str, str
             subprocess.run(["useradd", "--create-home", "--shell", "/bin/bash", name], check=True)
             created.append(name)
         if volumes.available() is None:
-            volumes.ensure(name, layout.volumes, volumes.parse_size(settings.get("disk", "1G")))
+            home = volumes.ensure(name, layout.volumes, volumes.parse_size(settings.get("disk", "1G")))
+            volumes.make_inbound(home)
         os.chmod(pwd.getpwnam(name).pw_dir, 0o700)
         settings["students"][name] = lang
     layout.save(settings)
@@ -395,14 +396,17 @@ def collect(layout: Layout, assignment: str) -> str:
     time the server's. Findings accumulate in the course's attention file for autograde."""
     import colorlab_grading as grading
     import intake
+    import volumes
 
     course = grading.Course(layout.course, layout.source)
-    found = intake.vet(
-        layout.exchange / COURSE_ID / "inbound",
-        assignment,
-        set(layout.settings()["students"]),
-        layout.course / "set-aside" / assignment,
-    )
+    students = set(layout.settings()["students"])
+    inbounds = [layout.exchange / COURSE_ID / "inbound"]
+    for name in sorted(students):  # each student's own inbound (their servers submit there)
+        own = volumes.inbound_of(Path(pwd.getpwnam(name).pw_dir))
+        st = os.lstat(own) if os.path.lexists(own) else None
+        if st is not None and st.st_uid == 0 and os.path.isdir(own) and not os.path.islink(own):
+            inbounds.append(own)
+    found = intake.vet(inbounds, assignment, students, layout.course / "set-aside" / assignment)
     staging = intake.stage(found, layout.course / ".staging", COURSE_ID, assignment)
     try:
         out = _exchange(layout, "collect", assignment, "--update", f"--Exchange.root={staging}")

@@ -25,6 +25,7 @@ from __future__ import annotations
 import datetime as dt
 import os
 import pwd
+import secrets
 import shutil
 import stat
 from dataclasses import dataclass, field
@@ -88,16 +89,19 @@ def _claimed_times(folder: Path) -> list[tuple[str, dt.datetime | None]]:
         texts.append(("its timestamp.txt", ts.read_text(errors="replace")[:100].strip()))
     for where, text in texts:
         try:
-            out.append((where, parse_utc(text)))
+            when = parse_utc(text)  # naive, in UTC
+            out.append((where, when.replace(tzinfo=dt.timezone.utc) if when.tzinfo is None else when))
         except (ValueError, OverflowError):
             out.append((where, None))
     return out
 
 
-def vet(inbound: Path, assignment: str, roster: set[str], set_aside: Path) -> Intake:
-    """Vet every `<student>+<assignment>+...` folder in `inbound`; move forgeries to `set_aside`."""
+def vet(inbounds: list[Path], assignment: str, roster: set[str], set_aside: Path) -> Intake:
+    """Vet every `<student>+<assignment>+...` folder in the `inbounds` (the exchange's, each
+    student's own); move forgeries to `set_aside`."""
     intake = Intake()
-    for folder in sorted(inbound.glob(f"*+{assignment}+*")):
+    folders = [f for inbound in inbounds for f in sorted(inbound.glob(f"*+{assignment}+*"))]
+    for folder in folders:
         parts = folder.name.rsplit("+", 3)
         if len(parts) < 3 or parts[1] != assignment:
             continue
@@ -114,7 +118,7 @@ def vet(inbound: Path, assignment: str, roster: set[str], set_aside: Path) -> In
         if why:
             set_aside.mkdir(parents=True, exist_ok=True)
             dest = set_aside / folder.name
-            os.rename(folder, dest)
+            shutil.move(folder, dest)  # may cross filesystems (a student's volume)
             intake.set_aside.append(dest)
             intake.note(claimed, f"inbound folder {folder.name!r} {why}; set aside in {dest}, not graded")
             if writer != claimed and writer in roster:
@@ -137,6 +141,9 @@ def vet(inbound: Path, assignment: str, roster: set[str], set_aside: Path) -> In
                 elif stat.S_ISREG(s.st_mode) and rel.name not in ("timestamp.txt",):
                     files.append(rel)
         sub = Submission(folder, claimed, writer, _utc(newest), sorted(files))
+        if Path("submission_secret.txt") not in sub.files:
+            intake.note(claimed, f"{folder.name!r} was not made by nbgrader submit (no "
+                        "submission_secret.txt): graded, but its feedback cannot be fetched")
         for where, when in _claimed_times(folder):
             if when is None:
                 intake.note(claimed, f"{folder.name!r}: {where} holds no readable time; the server's "
@@ -167,6 +174,10 @@ def stage(intake: Intake, exchange: Path, course_id: str, assignment: str) -> Pa
             with os.fdopen(fd, "rb") as src, open(dest / rel, "wb") as out:
                 shutil.copyfileobj(src, out)
         (dest / "timestamp.txt").write_text(stamp)
+        if Path("submission_secret.txt") not in sub.files:
+            # not made by `nbgrader submit`: without a secret, release_feedback stops for the whole
+            # class; with one of the kit's, only this student's feedback cannot find its way back
+            (dest / "submission_secret.txt").write_text(secrets.token_hex(64))
         uid = pwd.getpwnam(sub.writer).pw_uid
         for p in [dest, *dest.rglob("*")]:
             os.lchown(p, uid, -1)  # nbgrader's check_owner: the copy is its writer's

@@ -21,6 +21,7 @@ import os
 import resource
 from pathlib import Path
 
+import volumes
 from jupyterhub.spawner import LocalProcessSpawner
 from traitlets import Integer, List, Unicode
 
@@ -102,32 +103,55 @@ def _mount(src: str | None, target: str, flags: int, fstype: str | None = None, 
         raise OSError(err, f"mount {target}: {os.strerror(err)}")
 
 
-def confine(keep: list[str], writable: list[str], tmp_size: str = "256m") -> None:
-    """In a new mount namespace (as root, before exec): /tmp and /var/tmp become small tmpfs of
-    this server's own (their pages count against the student's memory limit), the root filesystem
-    and the folders in `keep` become read-only, and only `writable` stays writable. The home is
-    the student's volume, a mount of its own, and stays writable."""
+def confine(keep: list[str], tmp_size: str = "256m", exchange: str | None = None,
+            inbound: str | None = None) -> None:
+    """In a new mount namespace (as root, before exec), for a student's server:
+    - /tmp and /var/tmp become small tmpfs of this server's own (their pages count against the
+      student's memory limit);
+    - the exchange (`exchange`, nbgrader's root, holding the course's folder) becomes a view of its
+      own: outbound and feedback as they are, inbound the student's own folder `inbound` (on
+      their volume), the root a tiny tmpfs (nbgrader insists that it be writable);
+    - the root filesystem and the folders in `keep` become read-only.
+    The home is the student's volume, a mount of its own, and stays writable. So a student's
+    server can write nowhere but the student's own volume and memory."""
     if _libc.unshare(CLONE_NEWNS) != 0:
         err = ctypes.get_errno()
         raise OSError(err, f"unshare(CLONE_NEWNS): {os.strerror(err)}")
     _mount(None, "/", MS_REC | MS_PRIVATE)  # nothing done here reaches the host's mounts
     bases = ("/tmp", "/var/tmp")
     # what the server needs from under /tmp or /var/tmp (a kit or hub folder there) is opened
-    # before the tmpfs covers it, and bound back through /proc/self/fd afterwards
+    # before a tmpfs covers it, and bound back through /proc/self/fd afterwards
     under = [k for k in keep if any(k == b or k.startswith(b + "/") for b in bases)]
     fds = {k: os.open(k, os.O_PATH | os.O_DIRECTORY) for k in under}
+    shown: dict[str, int] = {}
+    if exchange:
+        for course in os.listdir(exchange):
+            for sub in ("outbound", "feedback"):
+                p = os.path.join(exchange, course, sub)
+                if os.path.isdir(p):
+                    shown[p] = os.open(p, os.O_PATH | os.O_DIRECTORY)
     for base in bases:
         _mount("tmpfs", base, MS_NOSUID | MS_NODEV, "tmpfs", f"size={tmp_size},mode=1777")
     for k, fd in fds.items():
         os.makedirs(k, exist_ok=True)
         _mount(f"/proc/self/fd/{fd}", k, MS_BIND | MS_REC)
-        os.close(fd)
-    for path in writable:
-        if os.path.isdir(path):
-            _mount(path, path, MS_BIND)  # a mount of its own, writable below
-            _mount(None, path, MS_REMOUNT | MS_BIND | MS_NOSUID | MS_NODEV)
-    for target in ["/", *fds]:
+    ro = ["/", *fds]
+    if exchange:
+        _mount("tmpfs", exchange, MS_NOSUID | MS_NODEV, "tmpfs", "size=64k,mode=1777")
+        for p, fd in shown.items():
+            os.makedirs(p, exist_ok=True)
+            _mount(f"/proc/self/fd/{fd}", p, MS_BIND)
+            ro.append(p)
+        if inbound:
+            for course in {os.path.dirname(p) for p in shown}:
+                target = os.path.join(course, "inbound")
+                os.makedirs(target, exist_ok=True)
+                _mount(inbound, target, MS_BIND)
+                _mount(None, target, MS_REMOUNT | MS_BIND | MS_NOSUID | MS_NODEV)
+    for target in ro:
         _mount(None, target, MS_REMOUNT | MS_BIND | MS_RDONLY | MS_NOSUID | MS_NODEV)
+    for fd in [*fds.values(), *shown.values()]:
+        os.close(fd)
 
 
 class ClassSpawner(LocalProcessSpawner):
@@ -138,7 +162,7 @@ class ClassSpawner(LocalProcessSpawner):
     volume_store = Unicode("", config=True, help="folder of the students' volume images ('': none)")
     volume_size = Unicode("1G", config=True, help="each student's volume, e.g. 1G")
     students = List(Unicode(), config=True, help="users confined to their volume (the roster)")
-    writable = List(Unicode(), config=True, help="folders a confined server may still write")
+    exchange = Unicode("", config=True, help="nbgrader's exchange root (a view of its own per student)")
     keep = List(Unicode(), config=True, help="folders a confined server must still see (read-only)")
     tmp_size = Unicode("256m", config=True, help="each confined server's /tmp and /var/tmp (tmpfs)")
 
@@ -150,7 +174,8 @@ class ClassSpawner(LocalProcessSpawner):
         procs = [str(d / "cgroup.procs") for d in self._cgroups]
         tasks = self.tasks_limit
         confined = self._confined
-        keep, writable, tmp_size = list(self.keep), list(self.writable), self.tmp_size
+        keep, tmp_size, exchange = list(self.keep), self.tmp_size, self.exchange or None
+        inbound = str(volumes.inbound_of(self._home_path())) if confined else None
 
         def preexec() -> None:
             # still root here (after fork, before exec): join the student's cgroups, confine, drop
@@ -160,15 +185,18 @@ class ClassSpawner(LocalProcessSpawner):
             if tasks:
                 resource.setrlimit(resource.RLIMIT_NPROC, (tasks, tasks))
             if confined:
-                confine(keep, writable, tmp_size)
+                confine(keep, tmp_size, exchange, inbound)
             drop_root()
 
         return preexec
 
+    def _home_path(self) -> Path:
+        import pwd
+
+        return Path(pwd.getpwnam(self.user.name).pw_dir)
+
     def _volume(self) -> str:
         """Mount the student's volume at their home; what is enforced, for the log."""
-        import volumes
-
         if self.user.name not in self.students or not self.volume_store:
             return "disk NOT limited (no volume for this user)"
         why = volumes.available()
@@ -176,6 +204,7 @@ class ClassSpawner(LocalProcessSpawner):
             return f"disk NOT limited ({why})"
         size = volumes.parse_size(self.volume_size)
         home = volumes.ensure(self.user.name, Path(self.volume_store), size)
+        volumes.make_inbound(home)
         self._confined = True
         return f"disk {self.volume_size} (volume at {home}), /tmp {self.tmp_size}, the rest read-only"
 

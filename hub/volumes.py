@@ -14,9 +14,31 @@ import pwd
 import shutil
 import subprocess
 import tempfile
+import time
 from pathlib import Path
 
-__all__ = ["available", "ensure", "is_mounted", "parse_size", "release"]
+__all__ = [
+    "INBOUND", "available", "ensure", "inbound_of", "is_mounted", "make_inbound", "parse_size", "release",
+]
+
+INBOUND = ".colorlab-inbound"  # a student's own inbound, on their volume (root's, 1733)
+
+
+def inbound_of(home: Path) -> Path:
+    return home / INBOUND
+
+
+def make_inbound(home: Path) -> Path:
+    """The student's own inbound: root's folder 1733 in their home (write, not list; the sticky
+    bit keeps each entry its writer's)."""
+    d = inbound_of(home)
+    if d.is_symlink() or (d.exists() and (not d.is_dir() or d.stat().st_uid != 0)):
+        os.rename(d, home / f"{INBOUND}.not-root-{int(time.time())}")  # the student's own: out of the way
+    d.mkdir(exist_ok=True)
+    os.chown(d, 0, 0)
+    os.chmod(d, 0o1733)
+    return d
+
 
 
 def parse_size(text: str) -> int:

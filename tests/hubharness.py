@@ -119,7 +119,8 @@ class Hub:
             raise
 
     # --- the roster's sign-in pages, as a browser without a login would use them ---
-    def form(self, path: str, fields: dict, session: requests.Session | None = None) -> requests.Response:
+    def form(self, path: str, fields: dict, session: requests.Session | None = None,
+             follow: bool = True) -> requests.Response:
         """POST a hub form (GET first, for the xsrf cookie and field) as `session` (or a new one)."""
         s = session or requests.Session()
         page = s.get(f"{self.url}/hub/{path}", timeout=30)
@@ -128,7 +129,7 @@ class Hub:
 
         m = re.search(r'name="_xsrf" value="([^"]+)"', page.text)
         data = {"_xsrf": m.group(1) if m else xsrf, **fields}
-        return s.post(f"{self.url}/hub/{path}", data=data, timeout=30)
+        return s.post(f"{self.url}/hub/{path}", data=data, timeout=30, allow_redirects=follow)
 
     def claim(self, user: str, code: str, password: str) -> requests.Response:
         fields = {"username": user, "code": code, "password": password, "password2": password}
@@ -137,7 +138,8 @@ class Hub:
     def login(self, user: str, password: str) -> requests.Session:
         """A browser-like session logged in as `user` (status in .last)."""
         s = requests.Session()
-        s.last = self.form("login", {"username": user, "password": password}, s)  # type: ignore[attr-defined]
+        fields = {"username": user, "password": password}
+        s.last = self.form("login", fields, s, follow=False)  # type: ignore[attr-defined]
         return s
 
     # --- the hub's REST API, as the admin service ---
@@ -258,55 +260,65 @@ class Hub:
             pass
 
 
-async def run_cells(hub, user: str, cells: list[str], timeout: float = 300) -> float:
-    """Start a kernel on `user`'s server, run `cells` over the kernel websocket; seconds taken."""
-    from tornado.httpclient import HTTPRequest
-    from tornado.websocket import websocket_connect
+class Kernel:
+    """A kernel on a student's server, driven over its websocket through the proxy (as a browser
+    does), with the admin service's token."""
 
-    r = hub.api_raw("POST", f"/user/{user}/api/kernels", json={"name": "python3"})
-    assert r.status_code == 201, r.text
-    kid = r.json()["id"]
-    ws_url = f"ws://127.0.0.1:{hub.port}/user/{user}/api/kernels/{kid}/channels"
-    ws = await websocket_connect(HTTPRequest(ws_url, headers={"Authorization": f"token {hub.token}"}))
-    t0 = time.monotonic()
-    for code in cells:
+    def __init__(self, hub: Hub, user: str, kid: str, ws):
+        self.hub, self.user, self.kid, self.ws = hub, user, kid, ws
+
+    @classmethod
+    async def start(cls, hub: Hub, user: str) -> Kernel:
+        from tornado.httpclient import HTTPRequest
+        from tornado.websocket import websocket_connect
+
+        path = f"/user/{user}/api/kernels"
+        r = await asyncio.to_thread(hub.api_raw, "POST", path, json={"name": "python3"})
+        assert r.status_code == 201, r.text
+        kid = r.json()["id"]
+        ws_url = f"ws://127.0.0.1:{hub.port}/user/{user}/api/kernels/{kid}/channels"
+        ws = await websocket_connect(HTTPRequest(ws_url, headers={"Authorization": f"token {hub.token}"}))
+        return cls(hub, user, kid, ws)
+
+    async def run(self, code: str, timeout: float = 300) -> str:
+        """Execute `code`; its stdout. A Python error in it raises RuntimeError."""
         msg_id = uuid.uuid4().hex
-        ws.write_message(
-            json.dumps(
-                {
-                    "header": {
-                        "msg_id": msg_id,
-                        "msg_type": "execute_request",
-                        "username": user,
-                        "session": kid,
-                        "version": "5.3",
-                    },
-                    "parent_header": {},
-                    "metadata": {},
-                    "channel": "shell",
-                    "content": {
-                        "code": code,
-                        "silent": False,
-                        "store_history": True,
-                        "user_expressions": {},
-                        "allow_stdin": False,
-                    },
-                }
-            )
-        )
+        header = {"msg_id": msg_id, "msg_type": "execute_request", "username": self.user,
+                  "session": self.kid, "version": "5.3"}
+        content = {"code": code, "silent": False, "store_history": True, "user_expressions": {},
+                   "allow_stdin": False}
+        self.ws.write_message(json.dumps({"header": header, "parent_header": {}, "metadata": {},
+                                          "channel": "shell", "content": content}))
+        out = []
         deadline = time.monotonic() + timeout
         while True:
-            raw = await asyncio.wait_for(ws.read_message(), max(1.0, deadline - time.monotonic()))
+            raw = await asyncio.wait_for(self.ws.read_message(), max(1.0, deadline - time.monotonic()))
             if raw is None:
-                raise RuntimeError(f"{user}: kernel websocket closed")
+                raise RuntimeError(f"{self.user}: kernel websocket closed")
             m = json.loads(raw)
             if m.get("parent_header", {}).get("msg_id") != msg_id:
                 continue
+            if m["msg_type"] == "stream" and m["content"].get("name") == "stdout":
+                out.append(m["content"]["text"])
             if m["msg_type"] == "error":
-                raise RuntimeError(f"{user}: {m['content']['ename']}: {m['content']['evalue']}")
+                raise RuntimeError(f"{self.user}: {m['content']['ename']}: {m['content']['evalue']}")
             if m["msg_type"] == "execute_reply":
-                break
-    ws.close()
+                return "".join(out)
+
+    async def close(self) -> None:
+        self.ws.close()
+        await asyncio.to_thread(self.hub.api_raw, "DELETE", f"/user/{self.user}/api/kernels/{self.kid}")
+
+
+async def run_cells(hub: Hub, user: str, cells: list[str], timeout: float = 300) -> float:
+    """Start a kernel on `user`'s server, run `cells` over the kernel websocket; seconds taken."""
+    kernel = await Kernel.start(hub, user)
+    t0 = time.monotonic()
+    try:
+        for code in cells:
+            await kernel.run(code, timeout)
+    finally:
+        await kernel.close()
     return time.monotonic() - t0
 
 

@@ -9,11 +9,14 @@ Then every read a student must not make is tried as that student's Unix user. Ru
 
 from __future__ import annotations
 
+import asyncio
+import datetime as dt
 import json
 import os
 import shutil
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import pytest
@@ -54,6 +57,18 @@ NO_DEADBAND = (
 )
 
 
+def _forge(hub, user: str, folder: Path, notebook: str, claimed: str) -> None:
+    """As `user`'s Unix user: an inbound folder made by hand, with a notebook and a claimed time."""
+    code = (
+        "import os, sys\nd = sys.argv[1]\nos.mkdir(d)\n"
+        "open(os.path.join(d, 'control.ipynb'), 'w').write(sys.argv[2])\n"
+        "open(os.path.join(d, 'timestamp.txt'), 'w').write(sys.argv[3])\n"
+    )
+    py = str(hubharness.HUB_ENV / "bin" / "python")
+    run = hub.as_user(user, py, "-c", code, str(folder), notebook, claimed)
+    assert run.returncode == 0, run.stderr
+
+
 def _answer(nb_path: Path, code: str) -> str:
     nb = json.loads(nb_path.read_text())
     for cell in nb["cells"]:
@@ -67,7 +82,7 @@ def hub():
     why = hubharness.missing()
     if why:
         pytest.skip(why)
-    h = hubharness.Hub(3, langs=("en", "ko"))
+    h = hubharness.Hub(4, langs=("en", "ko"), disk="160M", tasks=256)
     try:
         yield h
     finally:
@@ -75,7 +90,7 @@ def hub():
 
 
 def test_class_round_trip(hub, tmp_path):
-    a, b, c = hub.students
+    a, b, c, d = hub.students  # d never submits
     layout = hub.layout
 
     # --- lessons in every home on first login, in the student's language (Korean falls back to
@@ -93,9 +108,9 @@ def test_class_round_trip(hub, tmp_path):
     pid = hub.server_pid(b)
     dirs = hubharness.spawner.cgroup_dirs(b)
     if dirs:
-        for d in dirs:
-            assert str(pid) in (d / "cgroup.procs").read_text().split()
-        mem = [d for d in dirs if (d / "memory.limit_in_bytes").exists() or (d / "memory.max").exists()]
+        for cg in dirs:
+            assert str(pid) in (cg / "cgroup.procs").read_text().split()
+        mem = [cg for cg in dirs if (cg / "memory.limit_in_bytes").exists() or (cg / "memory.max").exists()]
         limit = (
             mem[0] / ("memory.max" if (mem[0] / "memory.max").exists() else "memory.limit_in_bytes")
         ).read_text()
@@ -110,32 +125,71 @@ def test_class_round_trip(hub, tmp_path):
     # --- student a: a real browser, the Assignments tab ---
     _browser_student(hub, a, tmp_path)
 
-    # --- students b and c: nbgrader as their own Unix users ---
-    for student, code in ((b, NO_STOP), (c, NO_DEADBAND)):
-        run = hub.as_user(
-            student, str(hubharness.HUB_ENV / "bin" / "python"), "-m", "nbgrader", "fetch_assignment", A
-        )
-        assert run.returncode == 0, run.stdout + run.stderr
-        nb = Path(f"/home/{student}/{A}/control.ipynb")
-        text = _answer(nb, code)
-        run = hub.py_as(student, f"open({str(nb)!r}, 'w').write({text!r})")
-        assert run.returncode == 0, run.stderr
-        run = hub.as_user(student, str(hubharness.HUB_ENV / "bin" / "python"), "-m", "nbgrader", "submit", A)
-        assert run.returncode == 0, run.stdout + run.stderr
+    # --- student b: nbgrader as their own Unix user, after an earlier stub of theirs that claims
+    # the year 2099 (nbgrader's collect would take it as the latest) ---
+    run = hub.as_user(b, str(hubharness.HUB_ENV / "bin" / "python"), "-m", "nbgrader", "fetch_assignment", A)
+    assert run.returncode == 0, run.stdout + run.stderr
+    inbound = layout.exchange / "colorlab" / "inbound"
+    stub = json.dumps(json.loads(_answer(Path(f"/home/{b}/{A}/control.ipynb"), "")))
+    y2099 = "2099-01-01 00:00:00.000000 UTC"
+    _forge(hub, b, inbound / f"{b}+{A}+{y2099}+early", stub, y2099)
+    nb = Path(f"/home/{b}/{A}/control.ipynb")
+    run = hub.py_as(b, f"open({str(nb)!r}, 'w').write({_answer(nb, NO_STOP)!r})")
+    assert run.returncode == 0, run.stderr
+    run = hub.as_user(b, str(hubharness.HUB_ENV / "bin" / "python"), "-m", "nbgrader", "submit", A)
+    assert run.returncode == 0, run.stdout + run.stderr
+
+    # --- student c: their own work, in a folder they made by hand that claims 2026-01-01 in its
+    # name and its timestamp.txt; then two forgeries: a later "submission" in a's name (whose real
+    # work is correct) and one in d's name (who never submitted) ---
+    old = "2026-01-01 00:00:00.000000 UTC"
+    own = _answer(Path(f"/home/{b}/{A}/control.ipynb"), NO_DEADBAND)
+    _forge(hub, c, inbound / f"{c}+{A}+{old}+own", own, old)
+    later = "2030-06-01 12:00:00.000000 UTC"
+    _forge(hub, c, inbound / f"{a}+{A}+{later}+forged", stub, later)
+    _forge(hub, c, inbound / f"{d}+{A}+{later}+forged", stub, later)
+    t_c = time.time()
 
     # --- the instructor: collect, autograde (sandboxed), feedback ---
-    hubharness.classhub.instructor(layout, "collect", A)
+    collected = hubharness.classhub.instructor(layout, "collect", A)
     assert sorted(p.name for p in (layout.course / "submitted").iterdir() if p.is_dir()) == sorted([a, b, c])
+    # the forgeries are set aside for the instructor (kept, not graded) and named in collect's output
+    aside = sorted(p.name for p in (layout.course / "set-aside" / A).iterdir())
+    assert aside == sorted([f"{a}+{A}+{later}+forged", f"{d}+{A}+{later}+forged"]), collected
+    forged_a = (
+        f"NEEDS ATTENTION {a}: inbound folder '{a}+{A}+{later}+forged' "
+        f"claims to be {a}'s but was written by {c}"
+    )
+    assert forged_a in collected, collected
+    assert f"NEEDS ATTENTION {d}: inbound folder '{d}+{A}+{later}+forged' claims to be {d}'s" in collected
+    assert f"NEEDS ATTENTION {c}: wrote inbound folder '{a}+{A}+{later}+forged' in {a}'s name" in collected
     summary = hubharness.classhub.instructor(layout, "autograde", A)
     import colorlab_grading as grading
+    from nbgrader.api import Gradebook
 
     course = grading.Course(layout.course, layout.source)
     scores = grading.course._scores(course, A)
+    # each student is graded on their own work, as if the forgeries were not there
     assert {s: scores[s] for s in (a, b, c)} == {a: (5.0, 5.0), b: (3.0, 5.0), c: (2.0, 5.0)}, summary
+    assert d not in scores
+    for line in (forged_a, f"NEEDS ATTENTION {d}: inbound folder '{d}+{A}+{later}+forged'",
+                 f"NEEDS ATTENTION {c}: '{c}+{A}+{old}+own': its name claims 2026-01-01 00:00:00 UTC",
+                 f"NEEDS ATTENTION {c}: '{c}+{A}+{old}+own': its timestamp.txt claims 2026-01-01",
+                 f"NEEDS ATTENTION {b}: '{b}+{A}+{y2099}+early': its name claims 2099"):
+        assert line in summary, (line, summary)
+    # times are the server's: c's hand-made folder is graded as made today, b's 2099 stub did not win
+    with Gradebook(f"sqlite:///{layout.course / 'gradebook.db'}") as gb:
+        when = gb.find_submission(A, c).timestamp.replace(tzinfo=dt.timezone.utc).timestamp()
+        assert abs(when - t_c) < 120, (gb.find_submission(A, c).timestamp, t_c)
+        assert gb.find_submission(A, b).timestamp.year == dt.datetime.now().year
+        comments = [x.auto_comment or "" for n in gb.find_submission(A, a).notebooks for x in n.comments]
+        assert any(f"written by {c}" in x for x in comments), comments
     hubharness.classhub.instructor(layout, "feedback", A)
 
     # --- each student fetches their feedback: their own score, no hidden tests ---
-    for student, score in ((a, "5"), (b, "3"), (c, "2")):
+    # (c's hand-made folder had no submission secret: graded, flagged, no feedback through the exchange)
+    assert f"NEEDS ATTENTION {c}: '{c}+{A}+{old}+own' was not made by nbgrader submit" in summary
+    for student, score in ((a, "5"), (b, "3")):
         run = hub.as_user(
             student, str(hubharness.HUB_ENV / "bin" / "python"), "-m", "nbgrader", "fetch_feedback", A
         )
@@ -175,12 +229,12 @@ def test_class_round_trip(hub, tmp_path):
     fg = hub.api_raw("GET", f"/user/{hub.instructor}/formgrader/api/assignments")
     assert fg.status_code == 200, fg.text[:500]
     ex4 = [x for x in fg.json() if x["name"] == A]
-    assert ex4 and ex4[0]["num_submissions"] == 3, fg.text[:500]
+    assert ex4 and ex4[0]["num_submissions"] == 3, fg.text[:500]  # a, b, c: none for d
     assert hub.api_raw("GET", f"/user/{b}/formgrader/api/assignments").status_code == 404
 
     # --- what a student must never read, tried as student c's Unix user ---
-    inbound = layout.exchange / "colorlab" / "inbound"
-    a_submission = next(p for p in inbound.iterdir() if p.name.startswith(f"{a}+"))
+    own_a = hubharness.volumes.inbound_of(Path(f"/home/{a}"))
+    a_submission = next(p for p in own_a.iterdir() if p.name.startswith(f"{a}+"))
     forbidden = [
         layout.source / A / "control.ipynb",  # the master: solutions, hidden tests
         layout.course / "release" / A / "control.ipynb",
@@ -304,6 +358,183 @@ def test_memory_and_cpu_limits_hold(hub):
         hubharness.spawner.release_limits(dirs)
 
 
+FLOOD = """
+import os, time, signal
+kids, err = [], None
+for _ in range(1500):  # bounded: harmless to the machine even with no limit at all
+    try:
+        pid = os.fork()
+    except OSError as e:
+        err = e.errno
+        break
+    if pid == 0:
+        time.sleep(90)
+        os._exit(0)
+    kids.append(pid)
+open("flood.txt", "w").write(f"{len(kids)} {err}")
+t = time.monotonic()
+while not os.path.exists("release") and time.monotonic() - t < 90:  # held while a classmate works
+    time.sleep(0.2)
+for pid in kids:
+    os.kill(pid, signal.SIGKILL)
+for pid in kids:
+    os.waitpid(pid, 0)
+print(len(kids), err)
+"""
+FILL = """
+import os, errno
+def fill(path, cap):
+    chunk, n = b"x" * (4 << 20), 0
+    try:
+        with open(path, "wb") as f:
+            while n < cap:  # bounded: twice the limit, at most
+                f.write(chunk); f.flush(); os.fsync(f.fileno()); n += len(chunk)
+        return n, None
+    except OSError as e:
+        return n, e.errno
+home = fill(os.path.expanduser("~/fill.bin"), 2 * VOLUME)
+tmp = fill("/tmp/fill.bin", 2 * VOLUME)
+ro = {}
+xch = fill(EXCHANGE + "/fill", 8 << 20)  # the exchange's root: a tiny view of this server's own
+for p in ("/var/lib/fill", "/run/lock/fill", EXCHANGE + "/colorlab/fill", "/fill"):
+    try:
+        open(p, "w").write("x"); ro[p] = "written"
+    except OSError as e:
+        ro[p] = errno.errorcode[e.errno]
+print(json.dumps({"home": home, "tmp": tmp, "xch": xch, "ro": ro}))
+"""
+
+
+def _victim_unaffected(hub, user: str) -> None:
+    """`user` saves a notebook through their server and runs a cell; the hub answers."""
+    nb = {"cells": [], "metadata": {}, "nbformat": 4, "nbformat_minor": 5}
+    r = hub.api_raw("PUT", f"/user/{user}/api/contents/saved.ipynb", json={"type": "notebook", "content": nb})
+    assert r.status_code in (200, 201), r.text[:300]
+    assert json.loads(Path(f"/home/{user}/saved.ipynb").read_text())["nbformat"] == 4
+    async def cell() -> str:
+        kernel = await hubharness.Kernel.start(hub, user)
+        try:
+            return await kernel.run("print(sum(range(1000)))", timeout=120)
+        finally:
+            await kernel.close()
+
+    out = asyncio.run(cell())
+    assert out.strip() == "499500", out
+    assert hub.api("GET", "/").status_code == 200
+
+
+def test_one_student_cannot_starve_the_others(hub):
+    """A fork flood and a disk fill in one student's kernel, a classmate saving and running a cell
+    meanwhile: the classmate is unaffected, the flood stops at the tasks limit, the fill at the
+    student's own volume; the rest of the system is read-only to the student's server."""
+    attacker, victim = hub.students[1], hub.students[2]
+    for u in (attacker, victim):
+        if not hub.api("GET", f"/users/{u}").json().get("server"):
+            hub.spawn(u)
+    assert os.path.ismount(f"/home/{attacker}")  # the home is the student's own volume
+    volume = os.statvfs(f"/home/{attacker}")
+    assert volume.f_blocks * volume.f_frsize <= 160 * 2**20
+
+    home = Path(f"/home/{attacker}")
+    for f in ("flood.txt", "release"):
+        (home / f).unlink(missing_ok=True)
+
+    async def flood_then_check():
+        kernel = await hubharness.Kernel.start(hub, attacker)
+        try:
+            flood = asyncio.ensure_future(kernel.run(FLOOD, timeout=240))
+            for _ in range(600):  # until the flood has hit its limit (it holds it until released)
+                if (home / "flood.txt").exists() or flood.done():
+                    break
+                await asyncio.sleep(0.2)
+            try:
+                await asyncio.to_thread(_victim_unaffected, hub, victim)
+            finally:
+                (home / "release").write_text("")
+            n, err = (await flood).split()
+            return int(n), err
+        finally:
+            await kernel.close()
+
+    n, err = asyncio.run(flood_then_check())
+    assert n < 256 and err == str(11), (n, err)  # EAGAIN at the student's limit (256 tasks)
+
+    exchange = str(hub.layout.exchange)
+    fill = FILL.replace("VOLUME", str(160 * 2**20)).replace("EXCHANGE", repr(exchange))
+
+    async def fill_then_check():
+        kernel = await hubharness.Kernel.start(hub, attacker)
+        try:
+            got = json.loads(await kernel.run("import json\n" + fill))
+            await asyncio.to_thread(_victim_unaffected, hub, victim)
+            await kernel.run("os.remove(os.path.expanduser('~/fill.bin')); os.remove('/tmp/fill.bin')\n"
+                             "os.remove(" + repr(exchange + "/fill") + ")")
+            return got
+        finally:
+            await kernel.close()
+
+    got = asyncio.run(fill_then_check())
+    written, err = got["home"]
+    assert err == "ENOSPC" or err == 28, got
+    assert written <= 160 * 2**20, got  # no more than the volume
+    assert got["tmp"][1] == 28 and got["tmp"][0] <= 256 * 2**20, got  # its own small /tmp
+    assert all(v in ("EROFS", "EACCES") for v in got["ro"].values()), got["ro"]  # nothing else
+    assert got["ro"]["/fill"] == got["ro"]["/var/lib/fill"] == "EROFS", got["ro"]  # the system: read-only
+    assert got["xch"][1] == 28 and not Path(exchange, "fill").exists(), got  # nothing reached the host
+
+
+def test_only_the_student_on_the_roster_can_become_that_student(hub):
+    """No sign-up: a roster name is claimed with its one-time code, once; a wrong code, a reused
+    code and a stranger are refused; a student changes only their own password."""
+    a, b, d = hub.students[0], hub.students[1], hub.students[3]
+    assert hub.login(a, hub.password).last.status_code == 302  # claimed at the hub's start
+    assert hub.login(a, "not-the-password").last.status_code == 403
+    code = hubharness.classhub.new_code(hub.layout, d)  # d "forgot": a new code ends the password
+    assert hub.login(d, hub.password).last.status_code == 403
+    fresh = "d-own-password-1"
+    assert hub.claim(d, "AAAA-BBBB-CCCC", fresh).status_code == 403  # wrong code
+    assert hub.claim(b, code, fresh).status_code == 403  # d's code does not fit b's name
+    assert hub.claim("stranger", code, fresh).status_code == 403  # not on the roster
+    assert hub.login(d, fresh).last.status_code == 403
+    assert hub.claim(d, code, fresh).status_code == 200  # the right code, once
+    assert hub.login(d, fresh).last.status_code == 302
+    assert hub.claim(d, code, "someone-else-pw").status_code == 403  # a used code is spent
+    assert hub.login(d, "someone-else-pw").last.status_code == 403
+    # b, logged in, cannot set a's password: the page changes the logged-in user's only
+    s = hub.login(b, hub.password)
+    took = "b-took-a-over"
+    fields = {"username": a, "current": hub.password, "password": took, "password2": took}
+    assert hub.form("change-password", fields, s).status_code == 200
+    assert hub.login(a, hub.password).last.status_code == 302
+    assert hub.login(a, "b-took-a-over").last.status_code == 403
+    assert hub.login(b, "b-took-a-over").last.status_code == 302
+    wrong = {"current": "not-b", "password": "x" * 12, "password2": "x" * 12}
+    assert hub.form("change-password", wrong, s).status_code == 403
+    assert s.post(f"{hub.url}/hub/api/users/{a}/tokens", timeout=30).status_code in (403, 404)
+    back = {"current": "b-took-a-over", "password": hub.password, "password2": hub.password}
+    assert hub.form("change-password", back, s).status_code == 200
+
+
+def test_an_idle_server_is_culled(hub):
+    """jupyterhub-idle-culler (the hub's own service, here with a 5 s timeout) stops a server
+    nobody uses; the servers' activity is what it reads."""
+    user = hub.students[3]
+    if not hub.api("GET", f"/users/{user}").json().get("server"):
+        hub.spawn(user)
+    env = {**os.environ, "JUPYTERHUB_API_TOKEN": hub.token, "JUPYTERHUB_API_URL": f"{hub.url}/hub/api"}
+    culler = subprocess.Popen(
+        [sys.executable, "-m", "jupyterhub_idle_culler", "--timeout=5", "--cull-every=2"],
+        env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+    )
+    try:
+        hub.wait(lambda: not hub.api("GET", f"/users/{user}").json().get("server"), 120,
+                 f"{user}'s idle server was not culled")
+    finally:
+        culler.kill()
+        log = culler.communicate(timeout=30)[0]
+    assert f"Culling server {user}" in log or f"Culling server for {user}" in log, log[-2000:]
+
+
 def _browser_student(hub, user: str, tmp_path: Path) -> None:
     if not Path(CHROMIUM).exists():
         pytest.skip("Debian's chromium is not installed (apt install chromium); .ci/run installs it")
@@ -356,5 +587,6 @@ def _browser_student(hub, user: str, tmp_path: Path) -> None:
             raise
         finally:
             browser.close()
-    inbound = hub.layout.exchange / "colorlab" / "inbound"
-    assert any(p.name.startswith(f"{user}+{A}+") for p in inbound.iterdir())
+    # a server submits into the student's own inbound, on their volume (hub/spawner.py)
+    own = hubharness.volumes.inbound_of(Path(f"/home/{user}"))
+    assert any(p.name.startswith(f"{user}+{A}+") for p in own.iterdir())

@@ -53,14 +53,14 @@ def _load_hub_config(tmp_path: Path, **env: str) -> subprocess.CompletedProcess:
     )
 
 
-def test_hub_config_defaults_to_loopback_and_native_auth(tmp_path):
+def test_hub_config_defaults_to_loopback_and_roster_auth(tmp_path):
     pytest.importorskip("jupyterhub")
     run = _load_hub_config(tmp_path)
     assert run.returncode == 0, run.stderr
     got = json.loads(run.stdout)
     assert got == {
         "ip": "127.0.0.1",
-        "auth": "native",
+        "auth": "roster_auth.RosterAuthenticator",
         "allowed": ["s1", "s2", "t"],
         "admins": ["t"],
         "spawner": "ClassSpawner",
@@ -69,7 +69,9 @@ def test_hub_config_defaults_to_loopback_and_native_auth(tmp_path):
         "ssl": False,
     }
     names = {e.name for e in entry_points(group="jupyterhub.authenticators")}
-    assert {"native", "shared-password"} <= names  # both resolve in the pinned environment
+    assert "shared-password" in names  # resolves in the pinned environment (the trial mode)
+    # at start the hub says which per-student limits this machine enforces
+    assert "[colorlab] per-student limits: memory " in run.stderr and "disk " in run.stderr, run.stderr
 
 
 def test_hub_config_real_host_and_trial_modes(tmp_path):
