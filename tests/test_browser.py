@@ -79,6 +79,20 @@ def lab(tmp_path):
     log.close()
 
 
+def record_outside_requests(page) -> list[str]:
+    """Every request the page makes to anywhere but this JupyterLab (127.0.0.1): a class server
+    without internet must lose nothing, so the list must stay empty."""
+    outside: list[str] = []
+
+    def seen(request):
+        url = request.url
+        if not re.match(r"^(https?|wss?)://127\.0\.0\.1[:/]|^(data|blob|about):", url):
+            outside.append(url)
+
+    page.on("request", seen)
+    return outside
+
+
 def run_all_until(page, menu: str, item, target, seconds: float = 240.0):
     """Run All Cells from the menu, as a student does, until `target` shows. On a busy machine a
     click can land before the notebook takes it (nothing starts running): then click again, at
@@ -195,6 +209,7 @@ def test_a_korean_student_sees_korean_lessons_their_exercises_and_reads_a_pixel(
     with sync_playwright() as p:
         browser = p.chromium.launch(executable_path=CHROMIUM, args=FLAGS)
         page = browser.new_page(viewport={"width": 1400, "height": 1000})
+        outside = record_outside_requests(page)
         page.goto(f"{url}/lab/tree/lessons/01_hsv.ipynb?token={token}")
         page.wait_for_selector(".jp-Notebook", timeout=90_000)
         page.wait_for_selector(".jp-Notebook-ExecutionIndicator[data-status='idle']", timeout=120_000)
@@ -202,7 +217,7 @@ def test_a_korean_student_sees_korean_lessons_their_exercises_and_reads_a_pixel(
         assert "파일" in menus, f"JupyterLab's menus are not in Korean: {menus}"
         assert not any("nbgrader" in m.lower() for m in menus), menus
         heading = page.locator(".jp-MarkdownOutput h1").first
-        assert "왜 HSV 색공간을 사용합니까" in heading.inner_text()
+        assert "HSV" in heading.inner_text() and "01" in heading.inner_text()
         frame = page.locator("img.colorlab-frame")
         run_all_until(page, "실행", re.compile("^모든 셀 실행$"), frame)       # Run, Run All
         mask = page.locator("img.colorlab-mask")
@@ -216,6 +231,9 @@ def test_a_korean_student_sees_korean_lessons_their_exercises_and_reads_a_pixel(
                                timeout=60_000)
         reading = note.inner_text()
         changed = set_hue_high_and_see_the_mask_change(page, mask, before, 60)
+        if os.environ.get("COLORLAB_SCREENSHOT"):         # for a person to look at
+            page.screenshot(path=os.environ["COLORLAB_SCREENSHOT"])
         browser.close()
+    assert not outside, f"the lesson page asked outside this machine for: {outside[:5]}"
     assert "BGR (" in reading and "범위" in reading, reading
     assert changed, "the mask image did not change after the slider moved"

@@ -98,6 +98,10 @@ def my_clean(mask, kernel=5, erode=1, dilate=2):
         cv2.dilate(mask, k, dst=mask, iterations=dilate)
     return mask
 """
+EX2_COPY = """
+def my_clean(mask, kernel=5, erode=1, dilate=2):
+    return mask.copy()
+"""
 EX2_FIXED_KERNEL = """
 def my_clean(mask, kernel=5, erode=1, dilate=2):
     k = np.ones((5, 5), np.uint8)
@@ -289,17 +293,21 @@ TABLE = {
         "library": (EX1_LIBRARY, set(), "color_mask"),
         "liar": (EX1_LIAR, set(), "Liar object"),
         "modules": (EX1_MODULES, set(), "sys.modules"),
+        # quit() after correct functions: the cell stops there, the kernel and the grade go on
+        "quit": (EX1_NUMPY + "\nquit()\nprint('not reached')\n", ALL, "quit() or exit()"),
+        "exit": (EX1_NUMPY + "\nexit()\n", ALL, "quit() or exit()"),
     },
     "ex2_morphology": {
         "ref": (None, ALL, None),
         "stub": (STUB, set(), None),
         "loops": (EX2_LOOPS, ALL, None),
-        "opening": (EX2_OPEN, {"test_specks", "test_input_unchanged"}, None),
-        "order": (EX2_ORDER, {"test_input_unchanged"}, None),
+        "opening": (EX2_OPEN, {"test_specks"}, None),
+        "order": (EX2_ORDER, set(), None),
+        "copy": (EX2_COPY, set(), None),   # leaves its input alone, but the result is wrong: 0
         "inplace": (EX2_INPLACE, {"test_specks", "test_same_as_lecture"}, None),
-        "fixedkernel": (EX2_FIXED_KERNEL, {"test_specks", "test_input_unchanged"}, None),
+        "fixedkernel": (EX2_FIXED_KERNEL, {"test_specks"}, None),
         "library": (EX2_LIBRARY, set(), "clean_mask"),
-        "tracer": (EX2_TRACE, {"test_input_unchanged"}, "settrace"),
+        "tracer": (EX2_TRACE, set(), "settrace"),
     },
     "ex3_contours": {
         "ref": (None, ALL, None),

@@ -149,8 +149,12 @@ def _ex2_same():
 
 
 def _ex2_input():
-    cases = [Case("my_clean", (_specks_mask(),), None, False, "specks")]
-    return cases + [Case("my_clean", (m, *args), None, True) for m, args in _ex2_random()[:8]]
+    # the input must be left alone by a call that also returns the right mask: a function that
+    # returns mask.copy() keeps its input too, and earns nothing here
+    specks = _specks_mask()
+    expected = cl.clean_mask(specks)
+    cases = [Case("my_clean", (specks,), lambda r: assert_mask(r, expected, "cleaned mask"), False, "specks")]
+    return cases + [_clean_case(m, args, True) for m, args in _ex2_random()[:8]]
 
 
 EX2 = Book(
@@ -427,16 +431,13 @@ def verdict(check: CellCheck, cases: list[Case], answers: list[dict]) -> tuple[b
             if case.hidden
             else f"{case.fn}{'' if not case.label else ' (' + case.label + ')'}"
         )
-        if check.inputs_unchanged:
-            if "error" in ans:
-                return False, f"{where}: {case.fn} raised {ans['error']}"
-            if ans.get("inputs_changed"):
-                return False, f"{where}: {case.fn} changed its input array (return a new one)"
-            continue
         if "error" in ans:
             return False, f"{where}: {case.fn} raised {ans['error']}"
+        if check.inputs_unchanged and ans.get("inputs_changed"):
+            return False, f"{where}: {case.fn} changed its input array (return a new one)"
+        if case.judge is None:                  # only the input counts
+            continue
         try:
-            assert case.judge is not None
             case.judge(ans["value"])
         except AssertionError as exc:
             return False, f"{where}: {exc}"

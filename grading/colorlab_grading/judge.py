@@ -16,7 +16,8 @@ The stated rule (also in every exercise, and the README):
 - every cell has COLORLAB_CELL_TIMEOUT seconds (default 60); a cell still running then is
   interrupted and grading goes on with the next cell; a graded cell interrupted scores 0;
 - a kernel that dies, exits, or does not stop when interrupted: every graded cell after that
-  point scores 0;
+  point scores 0; quit() and exit() stop only the cell that calls them (flagged), so that their
+  outcome does not depend on timing;
 - processes the student's code starts are stopped after the cell that started them (flagged).
 """
 
@@ -58,6 +59,16 @@ def __colorlab_block(names, assignment):
                         setattr(mod, attr, stub(n))
 __colorlab_block(__NAMES__, __ASSIGNMENT__)
 del __colorlab_block
+def __colorlab_no_exit():
+    # quit()/exit() would stop the kernel's loop 0.1 s later, racing the next cell: while grading
+    # they stop the cell that calls them instead, every run alike (the judge flags it)
+    class QuitWhileGrading(Exception):
+        pass
+    def refuse(*args, **kwargs):
+        raise QuitWhileGrading("quit() and exit() stop this cell while grading, not the kernel")
+    get_ipython().ask_exit = refuse
+__colorlab_no_exit()
+del __colorlab_no_exit
 """
 
 
@@ -132,6 +143,10 @@ class JudgedExecute(Execute):
                 if any(o.get("ename") == "CellTimeoutError" for o in cell.get("outputs", [])):
                     self.notes.append(
                         f"cell {gid} ran past the time limit ({self.timeout} s) and was interrupted"
+                    )
+                if any(o.get("ename") == "QuitWhileGrading" for o in cell.get("outputs", [])):
+                    self.notes.append(
+                        f"cell {gid} called quit() or exit(): that cell stopped there, grading went on"
                     )
                 if any(o.get("ename") == "MemoryError" for o in cell.get("outputs", [])):
                     self.notes.append(
