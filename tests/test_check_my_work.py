@@ -79,12 +79,34 @@ def test_check_my_work_in_a_kernel_writes_nothing_to_stderr(tmp_path):
     _student_copy(tmp_path, solved=True)
     nb = nbformat.v4.new_notebook()
     nb.cells = [nbformat.v4.new_code_cell("from colorlab.classroom.checkwork import check_my_work\n"
-                                          "r = check_my_work('control.ipynb')")]
+                                          "check_my_work('control.ipynb')")]     # as the exercise's cell
     NotebookClient(nb, timeout=240, kernel_name="python3",
                    resources={"metadata": {"path": str(tmp_path)}}).execute()
     outputs = nb.cells[0].outputs
     assert not [o for o in outputs if o.get("name") == "stderr" or o.get("output_type") == "error"], outputs
     assert "4 of 4 passed" in "".join(o.get("text", "") for o in outputs)
+    assert not [o for o in outputs if o.get("output_type") in ("execute_result", "display_data")], \
+        "an Out[] (the list of CellResult) under the summary"
+
+
+def test_a_korean_failure_reads_korean_with_the_korean_menu_path_and_particles(tmp_path, capsys):
+    path = _student_copy(tmp_path, "ko")
+    nb = nbformat.read(path, as_version=4)
+    for c in nb.cells:                      # a my_steer that never turns: a wrong value, not a stub
+        if c.metadata.get("nbgrader", {}).get("solution"):
+            c.source = c.source.replace("raise NotImplementedError()", "return 0.0", 1)
+    nbformat.write(nb, path)
+    results = checkwork.check_my_work(path, history=[])
+    out = capsys.readouterr().out
+    failed = [line for line in out.splitlines() if line.startswith("실패")]
+    assert results is not None and failed, out
+    reasons = [line for line in failed if "AssertionError" in line]
+    assert reasons and all(re.search(r"AssertionError: .*[가-힣]", line) for line in reasons), failed
+    assert "PASS" not in out and "FAIL" not in out and " pt " not in out
+    checkwork.check_my_work(path, history=["def my_steer(e, g, t, m):\n    return 1.0\n"])
+    refused = capsys.readouterr().out
+    assert "파일 > Notebook 저장" in refused and "File > Save" not in refused
+    assert "my_steer가 " in refused and "control.ipynb와 " in refused and "(가)" not in refused
 
 
 def _cv2_error(fn) -> tuple[str, str]:

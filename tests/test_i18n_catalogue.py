@@ -1,0 +1,103 @@
+"""The one string catalogue: every id the kit's code translates has its Korean, with the same
+fields; messages the pipeline formats in English come back Korean; particles fit their word."""
+
+from __future__ import annotations
+
+import ast
+import re
+import string
+from pathlib import Path
+
+import pytest
+
+import colorlab as cl
+from colorlab.classroom import hints, lang
+from colorlab.classroom.ko import KO
+
+ROOT = Path(__file__).resolve().parents[1]
+HANGUL = re.compile(r"[가-힣]")
+
+
+def _literal_ids() -> list[tuple[str, str]]:
+    """(where, id) for every tr()/label()/_tr() call in colorlab/ whose first argument is text."""
+    out = []
+    for path in sorted((ROOT / "colorlab").rglob("*.py")):
+        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+            if not (isinstance(node, ast.Call) and node.args):
+                continue
+            name = getattr(node.func, "id", getattr(node.func, "attr", ""))
+            first = node.args[0]
+            if name not in ("tr", "label", "_tr"):
+                continue
+            if isinstance(first, ast.Constant) and isinstance(first.value, str):
+                out.append((f"{path.relative_to(ROOT)}:{node.lineno}", first.value))
+            if isinstance(first, ast.IfExp):
+                for branch in (first.body, first.orelse):
+                    if isinstance(branch, ast.Constant) and isinstance(branch.value, str):
+                        out.append((f"{path.relative_to(ROOT)}:{node.lineno}", branch.value))
+    return out
+
+
+def test_every_id_the_code_translates_is_in_the_korean_catalogue():
+    ids = _literal_ids()
+    assert len(ids) > 60
+    missing = [f"{where}: {text!r}" for where, text in ids if text not in KO]
+    assert not missing, "add these to colorlab/classroom/ko.py:\n" + "\n".join(missing)
+
+
+def _fields(template: str) -> set[str]:
+    return {name for _, name, _, _ in string.Formatter().parse(template) if name}
+
+
+def test_each_korean_template_has_the_english_fields_and_is_korean():
+    for en, ko in KO.items():
+        stripped = re.sub(r"\{(이/가|을/를|은/는|과/와|으로/로|이다/다)\}", "", ko)
+        assert _fields(stripped) == _fields(en), f"{en!r}: fields {_fields(stripped)} != {_fields(en)}"
+        words = re.sub(r"\{[^{}]*\}|<[^>]+>|`[^`]*`|&\w+;", "", en)
+        if re.search(r"[a-z]{3,} [a-z]{3,}", words) and "export" not in en and "unset" not in en:
+            assert HANGUL.search(ko), f"{en!r} has no Korean: {ko!r}"
+
+
+def test_every_parameter_of_the_table_reads_in_korean():
+    for p in cl.FollowerConfig.params():
+        assert HANGUL.search(lang.tr(p.description, "ko")), p.name
+        assert lang.tr(p.allowed(), "ko") == p.allowed() or HANGUL.search(lang.tr(p.allowed(), "ko"))
+
+
+def test_every_hint_has_its_korean():
+    for h in hints.HINTS:
+        assert h.en in KO and HANGUL.search(KO[h.en]), h.pattern
+    assert hints.hint("NameError", "name 'x' is not defined", "ko").startswith("정의되지 않은 이름")
+
+
+@pytest.mark.parametrize("english,korean", [
+    ("mask: 3 of 4 pixels differ from the expected mask",
+     "마스크: 픽셀 4개 중 3개가 기대한 마스크와 다릅니다"),
+    ("300 is outside 0-101, the range that is safe on Linux",
+     "300은 Linux에서 안전한 범위 0-101을 벗어납니다"),
+    ("image data is 100 bytes, expected step*height = 1952*480 = 936960",
+     "이미지 데이터가 100바이트입니다. step*height = 1952*480 = 936960바이트여야 합니다"),
+    ("tracking", "추적 중"),
+])
+def test_a_message_the_pipeline_formatted_comes_back_korean(english, korean):
+    assert lang.tr(english, "ko") == korean
+    assert lang.tr(english, "en") == english
+
+
+def test_formatting_keeps_the_english_format_specs_and_picks_particles():
+    assert lang.tr("blob area {area:,.0f} px, centroid ({cx}, {cy})", "ko", area=188627.5, cx=3, cy=4) \
+        == "가장 큰 영역의 면적 188,628 px, 중심점 (3, 4)"
+    line = lang.tr("NOT CHECKED: {names} in this kernel differs from the saved file {file}. The check (and "
+                   "the grader) reads the saved file. Save the notebook (Ctrl-S, or File > Save Notebook), "
+                   "then run this cell again.", "ko", names="my_mask", file="hsv_masks.ipynb")
+    assert "my_mask가 " in line and "hsv_masks.ipynb와 " in line and "이(가)" not in line
+    assert "파일 > Notebook 저장" in line
+
+
+@pytest.mark.parametrize("word,pair,particle", [
+    ("my_mask", "이/가", "가"), ("my_clean", "이/가", "이"), ("hsv_masks.ipynb", "과/와", "와"),
+    ("공", "이/가", "이"), ("사과", "을/를", "를"), ("파일", "으로/로", "로"), ("상자", "으로/로", "로"),
+    ("책", "으로/로", "으로"), ("3", "은/는", "은"), ("2", "은/는", "는"), ("`my_steer`", "이/가", "가"),
+])
+def test_josa_follows_the_last_sound(word, pair, particle):
+    assert lang.josa(word, pair) == particle
