@@ -7,6 +7,7 @@ environment (never on a command line or in the test output). The browser is Debi
 driven by Playwright; nothing is downloaded.
 """
 
+import json
 import os
 import re
 import secrets
@@ -26,10 +27,24 @@ FLAGS = ["--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
          "--disable-background-networking", "--disable-component-update", "--disable-sync"]
 
 
+LESSONS = sorted(p.name for p in (ROOT / "notebooks").glob("*.ipynb"))
+HANGUL = re.compile(r"[가-힣]")
+
+
 def free_port() -> int:
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))
         return s.getsockname()[1]
+
+
+def test_a_font_that_draws_hangul_is_installed():
+    """Without one Chromium draws Korean as boxes (Debian's chromium brings none; .ci/run adds
+    fonts-nanum)."""
+    if not Path(CHROMIUM).exists():
+        pytest.skip("Debian's chromium is not installed (apt install chromium); .ci/run installs it")
+    fonts = subprocess.run(["fc-list", ":lang=ko", "family"], capture_output=True, text=True,
+                           timeout=60).stdout
+    assert fonts.strip(), "no font draws Hangul: apt install fonts-nanum"
 
 
 def _wait_lab(proc, url, token, log_path, deadline_s=180):
@@ -52,7 +67,8 @@ def lab(tmp_path):
     pytest.importorskip("playwright")
     root = tmp_path / "lab"
     root.mkdir()
-    shutil.copy(ROOT / "notebooks" / "01_hsv.ipynb", root)
+    for lesson in LESSONS:
+        shutil.copy(ROOT / "notebooks" / lesson, root)
     port, token = free_port(), secrets.token_hex(16)
     env = dict(os.environ, JUPYTER_TOKEN=token, JUPYTER_CONFIG_DIR=str(tmp_path / "cfg"),
                JUPYTER_RUNTIME_DIR=str(tmp_path / "rt"), MPLBACKEND="Agg")
@@ -91,6 +107,33 @@ def record_outside_requests(page) -> list[str]:
 
     page.on("request", seen)
     return outside
+
+
+def _shut_down_kernels(url: str, token: str) -> None:
+    """End the sessions JupyterLab started for the lessons opened so far (one kernel at a time)."""
+    auth = {"Authorization": f"token {token}"}
+    sessions = json.loads(urllib.request.urlopen(urllib.request.Request(f"{url}/api/sessions", headers=auth),
+                                                 timeout=10).read())
+    for sess in sessions:
+        req = urllib.request.Request(f"{url}/api/sessions/{sess['id']}", headers=auth, method="DELETE")
+        urllib.request.urlopen(req, timeout=30).read()
+
+
+def visit_every_lesson(page, url: str, token: str, folder: str, lang: str) -> list[str]:
+    """Open every lesson as a student does (nothing run) and return its first heading as drawn;
+    COLORLAB_SCREENSHOT_DIR, when set, gets a screenshot of each for a person to look at."""
+    headings = []
+    for name in LESSONS:
+        page.goto(f"{url}/lab/tree/{folder}{name}?reset&token={token}")
+        heading = page.locator(".jp-MarkdownOutput h1").first
+        heading.wait_for(state="visible", timeout=90_000)
+        page.wait_for_timeout(300)                   # the fonts of the first screen settle
+        headings.append(heading.inner_text())
+        shots = os.environ.get("COLORLAB_SCREENSHOT_DIR")
+        if shots:
+            page.screenshot(path=str(Path(shots) / f"{lang}_{Path(name).stem}.png"))
+        _shut_down_kernels(url, token)
+    return headings
 
 
 def run_all_until(page, menu: str, item, target, seconds: float = 240.0):
@@ -142,6 +185,7 @@ def test_moving_a_slider_redraws_the_mask(lab):
     with sync_playwright() as p:
         browser = p.chromium.launch(executable_path=CHROMIUM, args=FLAGS)
         page = browser.new_page(viewport={"width": 1400, "height": 1000})
+        outside = record_outside_requests(page)
         page.goto(f"{url}/lab/tree/01_hsv.ipynb?token={token}")
         page.wait_for_selector(".jp-Notebook", timeout=60_000)
         page.wait_for_selector(".jp-Notebook-ExecutionIndicator[data-status='idle']", timeout=90_000)
@@ -157,7 +201,10 @@ def test_moving_a_slider_redraws_the_mask(lab):
         if os.environ.get("COLORLAB_SCREENSHOT"):         # for a person to look at
             mask.scroll_into_view_if_needed()
             page.screenshot(path=os.environ["COLORLAB_SCREENSHOT"])
+        headings = visit_every_lesson(page, url, token, "", "en")
         browser.close()
+    assert not outside, f"a lesson page asked outside this machine for: {outside[:5]}"
+    assert [h[:2] for h in headings] == [f"{i:02d}" for i in range(len(LESSONS))], headings
     assert changed, "the mask image did not change after the slider moved"
     assert text == "HSVRange((170, 100, 80), (60, 255, 255))"
 
@@ -195,8 +242,6 @@ def korean_lab(tmp_path):
 
 
 def test_a_korean_student_sees_korean_lessons_their_exercises_and_reads_a_pixel(korean_lab):
-    import json
-
     from playwright.sync_api import sync_playwright
 
     url, token, folder = korean_lab
@@ -233,7 +278,19 @@ def test_a_korean_student_sees_korean_lessons_their_exercises_and_reads_a_pixel(
         changed = set_hue_high_and_see_the_mask_change(page, mask, before, 60)
         if os.environ.get("COLORLAB_SCREENSHOT"):         # for a person to look at
             page.screenshot(path=os.environ["COLORLAB_SCREENSHOT"])
+        page.locator(".lm-MenuBar-itemLabel", has_text="파일").first.click()
+        file_menu = page.locator(".lm-Menu-itemLabel").all_inner_texts()
+        page.keyboard.press("Escape")
+        headings = visit_every_lesson(page, url, token, "lessons/", "ko")
         browser.close()
-    assert not outside, f"the lesson page asked outside this machine for: {outside[:5]}"
+    assert not outside, f"a lesson page asked outside this machine for: {outside[:5]}"
+    assert all(HANGUL.search(h) for h in headings) and len(headings) == len(LESSONS), headings
+    # check my work names the save command as this menu shows it
+    from colorlab.classroom.lang import tr
+    save = tr("NOT CHECKED: {names} in this kernel differs from the saved file {file}. The check (and "
+              "the grader) reads the saved file. Save the notebook (Ctrl-S, or File > Save Notebook), "
+              "then run this cell again.", "ko", names="f", file="x.ipynb")
+    item = re.search(r"파일 > ([^)]+)\)", save).group(1)
+    assert item in file_menu, f"check my work says '파일 > {item}', the menu has {file_menu}"
     assert "BGR (" in reading and "범위" in reading, reading
     assert changed, "the mask image did not change after the slider moved"

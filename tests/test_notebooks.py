@@ -179,7 +179,8 @@ def test_notebook_runs_headless(path, tmp_path, monkeypatch):
     with client.setup_kernel():
         for i, cell in enumerate(nb.cells):
             t = time.monotonic()
-            client.execute_cell(cell, i)
+            ours = i in (0, len(nb.cells) - 1)          # the test's cells leave In [n] as they were
+            client.execute_cell(cell, i, store_history=not ours)
             if cell.cell_type == "code" and 0 < i < len(nb.cells) - 1:
                 times.append(time.monotonic() - t)
         client.set_widgets_metadata()
@@ -206,8 +207,13 @@ def test_notebook_runs_headless(path, tmp_path, monkeypatch):
                    if (ws := notebook_text.english_words(line, ALLOWED_ENGLISH, mine))]
         assert not english, "English the kit showed in a Korean lesson:\n" + "\n".join(
             f"  {sorted(set(ws))} in {line.strip()[:160]!r}" for line, ws in english[:25])
-    KOREAN_OUTPUT[_id(path)] = text
-    site.keep_executed(path, nb)                    # the course site is built from this run (test_site.py)
+    if path.parent.name == "ko" and path.stem[:2] in KOREAN_SAYS:   # what the try-its ask to read
+        shown = "\n".join(notebook_text.shown_text(nb) + [t for f in figs for t in f["texts"]])
+        for words in KOREAN_SAYS[path.stem[:2]]:
+            assert words in shown, f"{words!r} not shown"
+    assert "<b>" not in text, "raw HTML tags printed"
+    lesson = nbformat.from_dict({**nb, "cells": nb.cells[1:-1]})     # without the test's two cells
+    site.keep_executed(path, lesson)                # the course site is built from this run (test_site.py)
 
 
 # Words that stay English in a Korean lesson: identifiers of the library, OpenCV, ROS and Python,
@@ -227,7 +233,12 @@ ALLOWED_ENGLISH = {
 ALLOWED_ENGLISH |= {"msg", "kernel", "colorlab", "pkg", "prefix", "launch", "color", "source"}
 ALLOWED_ENGLISH |= {t for s in __import__("colorlab.world.data", fromlist=["load_samples"]).load_samples()
                     for t in s.tags}               # the samples' tags, as evaluate's table names them
-KOREAN_OUTPUT: dict[str, str] = {}
+KOREAN_SAYS = {
+    "00": ["ValueError: 이미지 데이터가"],
+    "06": ["화면 전체 307,200 px의 절반이 넘습니다"],
+    "07": ["정지 예", "프레임 시간 초과", "거리"],
+    "08": ["보정할 수 없습니다", "허용 값:", "로봇이 보냈을 명령", "따라갈 카메라 토픽"],
+}
 
 
 def _overlap(a, b, slack=1.0) -> bool:
@@ -379,7 +390,8 @@ def test_02_the_sample_holds_a_red_ball_and_an_orange_one_in_neither_band():
         x, y, w, h = o["bbox"]
         return np.count_nonzero(mask[y:y + h, x:x + w]) / o["area"]
 
-    assert share(both, objects["red"]) > 0.8
+    assert share(both, objects["red"]) > 0.8                   # "split between the two bands"
+    assert share(low, objects["red"]) > 0.05 and share(high, objects["red"]) > 0.05
     assert share(low, objects["orange"]) < 0.02 and share(high, objects["orange"]) < 0.02
     assert share(cl.color_mask(hsv, "orange"), objects["orange"]) > 0.8
 
