@@ -1,5 +1,8 @@
 """How many students one server holds: N student servers through the Hub's REST API, each running
-the first four code cells of lesson 01 in its own kernel; spawn time p50/p95, memory per student.
+the first four code cells of lesson 01 in its own kernel; spawn time p50/p95, memory per student,
+and what one student's busy kernel (a CPU spin on every core it may use) does to the others' cell
+latency (a small cell, every student, idle class vs one busy). Writes
+benchmarks/results/hub_capacity.json (colorlab.tools.machine).
 
     ./kit bench                                                       # N = 8
     unshare -n sh -c 'ip link set lo up && .venv/bin/python benchmarks/hub_capacity.py 8'   # by hand
@@ -22,6 +25,8 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "tests"))
 import hubharness  # noqa: E402
+
+from colorlab.tools import machine  # noqa: E402
 
 CELLS = 4
 
@@ -57,6 +62,7 @@ def main(n: int = 8) -> int:
     if why:
         print(f"hub_capacity: skipped: {why}")
         return 0
+    start_machine = machine.machine_info()
     hub = hubharness.Hub(n, mem="2G", cpu=1.0)
     try:
         import psutil
@@ -89,6 +95,40 @@ def main(n: int = 8) -> int:
         t_cells = time.monotonic()
         ran = asyncio.run(everyone())
         cells_wall = time.monotonic() - t_cells
+        small = "import numpy as np\nx = float(np.sqrt(np.arange(10**5)).sum())"
+
+        async def latencies(users):
+            kernels = await asyncio.gather(*(hubharness.Kernel.start(hub, u) for u in users))
+            try:
+                await asyncio.gather(*(k.run(small) for k in kernels))  # warm
+                out = []
+                for _ in range(3):
+                    for k in kernels:
+                        t0 = time.monotonic()
+                        await k.run(small)
+                        out.append(time.monotonic() - t0)
+                return out
+            finally:
+                await asyncio.gather(*(k.close() for k in kernels))
+
+        busy_user, others = hub.students[0], hub.students[1:]
+        quiet = asyncio.run(latencies(others))
+
+        async def with_one_busy():
+            busy = await hubharness.Kernel.start(hub, busy_user)
+            spin = asyncio.ensure_future(busy.run(
+                "import threading, time\nt = time.monotonic()\n"
+                "def spin():\n    while time.monotonic() - t < 60: pass\n"
+                "ts = [threading.Thread(target=spin) for _ in range(8)]\n"
+                "[x.start() for x in ts]; [x.join() for x in ts]", timeout=120))
+            await asyncio.sleep(2)
+            try:
+                return await latencies(others)
+            finally:
+                spin.cancel()
+                await busy.close()
+
+        loaded = asyncio.run(with_one_busy())
         time.sleep(2)
         import pwd
 
@@ -113,9 +153,33 @@ def main(n: int = 8) -> int:
             f"p95 {per / 2**20:.0f} MiB; hub + proxy {hub_pss / 2**20:.0f} MiB"
         )
         print(
+            f"  a small cell, the others' latency: p50 {statistics.median(quiet) * 1e3:.0f} ms, "
+            f"p95 {pct(quiet, 0.95) * 1e3:.0f} ms with the class idle; p50 "
+            f"{statistics.median(loaded) * 1e3:.0f} ms, p95 {pct(loaded, 0.95) * 1e3:.0f} ms while one "
+            f"student spins 8 threads (their cgroup: 1 CPU): ratio p50 "
+            f"{statistics.median(loaded) / statistics.median(quiet):.2f}"
+        )
+        print(
             f"  => this machine holds about {fits} students by memory (2 GiB kept for the system); "
             f"CPU: {os.cpu_count()} cores run {os.cpu_count()} busy kernels at full speed"
         )
+        out = machine.write_record("hub_capacity", {
+            "students": n,
+            "spawn_p50_s": round(statistics.median(spawn), 2),
+            "spawn_p95_s": round(pct(spawn, 0.95), 2),
+            "all_up_s": round(all_up, 1),
+            "cells_p50_s": round(statistics.median(ran), 2),
+            "class_cells_wall_s": round(cells_wall, 1),
+            "memory_p50_mib": round(statistics.median(mem) / 2**20),
+            "memory_p95_mib": round(per / 2**20),
+            "hub_proxy_mib": round(hub_pss / 2**20),
+            "students_by_memory": fits,
+            "small_cell_idle_p50_ms": round(statistics.median(quiet) * 1e3, 1),
+            "small_cell_idle_p95_ms": round(pct(quiet, 0.95) * 1e3, 1),
+            "small_cell_one_busy_p50_ms": round(statistics.median(loaded) * 1e3, 1),
+            "small_cell_one_busy_p95_ms": round(pct(loaded, 0.95) * 1e3, 1),
+        }, machine=start_machine)
+        print(f"  recorded in {out}")
     finally:
         hub.close(show_log=False)
     return 0
