@@ -109,9 +109,7 @@ def test_exceptions_nan_and_strings_at_run_time_give_zero_and_counted_lines(ros,
      "decide raised on the sample frame 'ball on the left': IndexError"),
     ("def decide(frame, color):\n    return 'forward'\n",
      "decide returned 'forward' on the sample frame 'ball on the left'"),
-    ("def decide(frame, color):\n    return float('nan'), 0.0\n",
-     "decide returned (nan, 0.0) on the sample frame 'ball on the left'"),
-], ids=["raises", "string", "nan"])
+], ids=["raises", "string"])           # NaN at start-up: tests/core/test_policy_safety.py
 def test_a_policy_failing_the_start_up_check_is_refused_with_zero_and_exit_2(ros, tmp_path, body, reason):
     start, t = ros
     node = start(policy=team(tmp_path, body))
