@@ -41,6 +41,11 @@ WORDS = {
         "setting": "setting", "rtf": "x real time", "wall": "wall s",
         "grading": "Grading throughput", "assignment": "exercise", "per": "s per submission",
         "other": "Other results",
+        "profile": "One frame, stage by stage", "stage": "stage",
+        "profile_intro": "Milliseconds per 640x480 frame in each stage, Follower.step beside the "
+                         "lecture's callback.",
+        "sweep": "Lesson 05's sweep of 10 gains, 6 s each", "scale": "render scale", "cpu_s": "CPU s",
+        "settings": {},
     },
     "ko": {
         "title": "벤치마크",
@@ -72,6 +77,14 @@ WORDS = {
         "setting": "설정", "rtf": "실시간 대비 배수", "wall": "실제 시간(초)",
         "grading": "채점 처리량", "assignment": "과제", "per": "제출물당 초",
         "other": "그 밖의 결과",
+        "profile": "프레임 하나를 단계별로", "stage": "단계",
+        "profile_intro": "640x480 프레임 하나의 단계마다 드는 밀리초를 Follower.step과 강의의 콜백에서 "
+                         "나란히 잽니다.",
+        "sweep": "05강의 게인 10개 비교(각 6초)", "scale": "렌더링 배율", "cpu_s": "CPU 시간(초)",
+        "settings": {"640x480, rendered at 320x240 (default)": "640x480, 320x240으로 렌더링(기본값)",
+                     "640x480, rendered at full size": "640x480, 원래 크기로 렌더링",
+                     "320x240 camera": "320x240 카메라",
+                     "default camera, a ball rolling away": "기본 카메라, 굴러가는 공"},
     },
 }
 
@@ -142,8 +155,15 @@ def write_page(stage: Path, lang: str, results: Path | None = None) -> Path:
             _bar(figs / f"bench_fps_{lang}.png", [k.replace("render_fps_", "") for k in fps],
                  [r[k] for k in fps], w["fps_plot"], ref=30.0)
             lines += [f"![{w['fps_plot']}](figures/bench_fps_{lang}.png)", ""]
+        prof = bench["results"].get("profile")
+        if prof:
+            lines += [f"## {w['profile']}", "", w["profile_intro"], "",
+                      f"| {w['stage']} | Follower.step (ms) | lecture (ms) |", "| --- | --- | --- |"]
+            lines += [f"| {s} | {v['follower_ms']:.3f} | {v['lecture_ms']:.3f} |" for s, v in prof.items()]
+            lines += [""]
         sim = bench["results"].get("sim")
         if sim:
+            sim = [{**s, "setting": w["settings"].get(s["setting"], s["setting"])} for s in sim]
             lines += [f"## {w['sim']}", "", w["sim_intro"], "",
                       f"| {w['setting']} | {w['rtf']} | {w['wall']} |", "| --- | --- | --- |"]
             lines += [f"| {s['setting']} | {_fmt(s['real_time_factor'])} | {_fmt(s['wall_s'])} |"
@@ -151,6 +171,12 @@ def write_page(stage: Path, lang: str, results: Path | None = None) -> Path:
             _bar(figs / f"bench_sim_{lang}.png", [s["setting"] for s in sim],
                  [s["real_time_factor"] for s in sim], w["sim_plot"], ref=1.0)
             lines += ["", f"![{w['sim_plot']}](figures/bench_sim_{lang}.png)", ""]
+        sweep = bench["results"].get("sweep")
+        if sweep:
+            lines += [f"## {w['sweep']}", "", f"| {w['scale']} | {w['wall']} | {w['cpu_s']} |",
+                      "| --- | --- | --- |"]
+            lines += [f"| {s['render_scale']} | {_fmt(s['wall_s'])} | {_fmt(s['cpu_s'])} |" for s in sweep]
+            lines += [""]
     grading = recs.pop("grading_throughput", None)
     if grading:
         g = grading["results"]
