@@ -20,10 +20,12 @@ GROUPS = {
     # the site is built from the lessons the notebook test executed (build/executed/)
     "lessons": ("tests/test_notebooks.py", "tests/test_site.py"),
 }
-# Longest groups first, so that the two workers finish close together (seconds on 2 cores, from
-# `./kit test --durations=0`; the rest follow in file order).
-FIRST = ("ros", "lessons", "tests/test_hub.py", "tests/test_grading_mutations.py",
-         "tests/test_grading_sandbox.py", "tests/test_grading.py", "tests/test_browser.py")
+# Longest groups first, so that the two workers finish close together; the rest follow in file
+# order. Measured in one process on 2 busy cores (--durations): ros ~500 s, the hub ~420 s, lessons
+# ~310 s, mutations ~210 s, sandbox ~200 s, grading ~150 s; the whole suite ~1830 s.
+FIRST = ("ros", "tests/test_hub.py", "lessons", "tests/test_grading_mutations.py",
+         "tests/test_grading_sandbox.py", "tests/test_grading.py", "tests/test_bundle.py",
+         "tests/test_hub_config.py", "tests/test_challenge.py", "tests/test_browser.py")
 
 
 def _group(item: pytest.Item) -> str:
