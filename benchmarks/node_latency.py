@@ -2,8 +2,9 @@
 publishes per frame with and without a debug subscriber, the rate and CPU of the node while a
 viewer watches with and without Humble's message field checks, viewer_latency.py (latency at
 30 Hz with a debug viewer, with and without the kit's profile), then frame_delivery.py: frames
-delivered at 30 Hz with and without the robot's Fast DDS profile (60 s each; --delivery-seconds
-or COLORLAB_DELIVERY_SECONDS to change), and the CompressedImage decode cost. Run inside a
+delivered at 30 Hz with the robot's Fast DDS profile loaded by the camera's process, the
+subscribers', both or neither (60 s each; --delivery-seconds or COLORLAB_DELIVERY_SECONDS to
+change), and the CompressedImage decode cost. Run inside a
 private network namespace:
 
     ./kit bench
