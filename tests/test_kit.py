@@ -47,3 +47,27 @@ def test_a_python_without_ensurepip_gets_the_apt_hint(tmp_path):
     run = subprocess.run(["bash", str(checkout / "kit"), "nothing"], cwd=checkout, env=env,
                          capture_output=True, text=True, timeout=60)
     assert run.returncode == 2 and "python3-venv" not in run.stderr
+
+
+def test_the_robot_floor_needs_a_python_3_10_and_kit_finds_pyenv_s(tmp_path):
+    """`robot_python` (the robot-floor venv's interpreter): COLORLAB_PYTHON310, python3.10 on PATH,
+    else pyenv's 3.10; nothing found, `./kit test` says it skips that run."""
+    text = (ROOT / "kit").read_text()
+    fn = text[text.index("robot_python() {"):text.index("\n}\n", text.index("robot_python() {")) + 3]
+    probe = fn + 'robot_python || echo "none"\n'
+    empty = {"PATH": "/usr/bin:/bin", "HOME": str(tmp_path), "PYENV_ROOT": str(tmp_path / "pyenv")}
+    run = subprocess.run(["bash", "-c", probe], env=empty, capture_output=True, text=True, timeout=30)
+    found = run.stdout.strip()
+    if found != "none":                        # a system python3.10 on /usr/bin
+        assert found.endswith("python3.10"), found
+    else:
+        assert "skipping the robot-floor run" in text and "no Python 3.10 here" in text
+    three_ten = sorted(Path.home().glob(".pyenv/versions/3.10*/bin/python3.10"))
+    if three_ten:
+        env = dict(empty, PYENV_ROOT=str(Path.home() / ".pyenv"))
+        run = subprocess.run(["bash", "-c", probe], env=env, capture_output=True, text=True, timeout=30)
+        assert run.stdout.strip().endswith("python3.10"), run.stdout
+    if found == "none" and sys.version_info[:2] != (3, 10):   # a Python that is not 3.10: refused
+        wrong = dict(empty, COLORLAB_PYTHON310=sys.executable)
+        run = subprocess.run(["bash", "-c", probe], env=wrong, capture_output=True, text=True, timeout=30)
+        assert run.stdout.strip() == "none"
