@@ -112,16 +112,19 @@ def _module_state(decide: Callable) -> Callable[[], None]:
 
 
 def challenge_preview(decide: Callable[[np.ndarray, str], Any], scenarios: Sequence[Challenge] = PUBLIC,
-                      animate: bool = True, lang: str | None = None, display: bool = True,
-                      **sim_kw: Any) -> list[Episode]:
-    """Drive the simulated Burger with `decide` through each scenario; show the scores (and, with
-    `animate`, each run's animation) and return the episodes. The class challenge scores the same
-    way on scenarios you have not seen."""
+                      animate: bool | str = "best and worst", lang: str | None = None,
+                      display: bool = True, **sim_kw: Any) -> list[Episode]:
+    """Drive the simulated Burger with `decide` through each scenario; show the scores and the
+    animations (`animate`: "best and worst" runs, True for every run, a scenario's name, or False)
+    and return the episodes. The class challenge scores the same way on scenarios you have not seen.
+
+    An animation keeps every 15th frame (2 a second): a few MB each in the saved notebook.
+    """
     restore = _module_state(decide)
     episodes = []
     for c in scenarios:
         restore()                 # as the class challenge's fresh import of team.py does
-        episodes.append(run_episode(decide, c, keep_frames=6 if animate else 0, **sim_kw))
+        episodes.append(run_episode(decide, c, keep_frames=15 if animate else 0, **sim_kw))
     if display:
         from IPython.display import HTML, Markdown
         from IPython.display import display as show
@@ -130,8 +133,19 @@ def challenge_preview(decide: Callable[[np.ndarray, str], Any], scenarios: Seque
 
         lg = _lang(lang)
         show(Markdown(preview_table(episodes, lg)))
-        if animate:
-            for e in episodes:
-                show(Markdown(f"**{_name(e.challenge, lg)}** ({e.score:g})"))
-                show(HTML(animation_html(e.result, fps=10)))
+        for e in _to_animate(episodes, animate):
+            show(Markdown(f"**{_name(e.challenge, lg)}** ({e.score:g})"))
+            show(HTML(animation_html(e.result, fps=4)))
     return episodes
+
+
+def _to_animate(episodes: Sequence[Episode], animate: bool | str) -> list[Episode]:
+    if animate is True:
+        return list(episodes)
+    if not animate or not episodes:
+        return []
+    if animate == "best and worst":
+        best = max(episodes, key=lambda e: e.score)
+        worst = min(episodes, key=lambda e: e.score)
+        return [best] if best is worst else [best, worst]
+    return [e for e in episodes if animate in (e.challenge.name, NAMES_KO.get(e.challenge.name))]
