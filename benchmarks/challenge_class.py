@@ -59,7 +59,7 @@ def main(argv: list[str] | None = None) -> int:
               f"{args.limit:.0f} s an episode", flush=True)
         t0 = time.monotonic()
         runs = challenge.run_class(teams, scenarios, jobs=args.jobs, sandbox=caps.ok, limit_s=args.limit,
-                                   keep_frames=0 if args.no_animations else 10)
+                                   keep_frames=0 if args.no_animations else 15)
         ran = time.monotonic() - t0
         episodes = sum(len(r.episodes) for r in runs)
         t1 = time.monotonic()

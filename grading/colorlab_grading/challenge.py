@@ -306,7 +306,7 @@ def team_files(folder: str | Path, assignment: str, work: Path) -> dict[str, Pat
 
 
 def run_student(name: str, decide: Callable | SandboxedDecide, challenges: Sequence[Challenge],
-                limit_s: float, keep_frames: int = 10, tick: Callable[[], None] = lambda: None,
+                limit_s: float, keep_frames: int = 15, tick: Callable[[], None] = lambda: None,
                 **sim_kw: Any) -> StudentRun:
     """Every challenge for one decide; a SandboxedDecide is re-imported before each."""
     run = StudentRun(name)
@@ -353,7 +353,7 @@ class Progress:
 
 def run_class(teams: dict[str, Path | str], challenges: Sequence[Challenge] = HIDDEN,
               jobs: int = 2, sandbox: bool | None = None, limit_s: float | None = None,
-              keep_frames: int = 10, baseline: bool = True, log_dir: Path | None = None,
+              keep_frames: int = 15, baseline: bool = True, log_dir: Path | None = None,
               stream=sys.stderr, **sim_kw: Any) -> list[StudentRun]:
     """Run every team (and the lecture's baseline) through the challenges; one StudentRun each,
     best score first. sandbox None: when sandbox.check() passes; True: refuse without it."""
