@@ -400,13 +400,18 @@ def collect(layout: Layout, assignment: str) -> str:
 
     course = grading.Course(layout.course, layout.source)
     students = set(layout.settings()["students"])
-    inbounds = [layout.exchange / COURSE_ID / "inbound"]
+    inbounds, replaced = [layout.exchange / COURSE_ID / "inbound"], []
     for name in sorted(students):  # each student's own inbound (their servers submit there)
         own = volumes.inbound_of(Path(pwd.getpwnam(name).pw_dir))
         st = os.lstat(own) if os.path.lexists(own) else None
         if st is not None and st.st_uid == 0 and os.path.isdir(own) and not os.path.islink(own):
             inbounds.append(own)
+        elif st is not None:
+            replaced.append(name)
     found = intake.vet(inbounds, assignment, students, layout.course / "set-aside" / assignment)
+    for name in replaced:
+        found.note(name, f"{volumes.INBOUND} in their home is not the hub's folder any more (replaced "
+                         "by the student); nothing in it was collected")
     staging = intake.stage(found, layout.course / ".staging", COURSE_ID, assignment)
     try:
         out = _exchange(layout, "collect", assignment, "--update", f"--Exchange.root={staging}")

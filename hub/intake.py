@@ -77,6 +77,25 @@ def _utc(seconds: float) -> dt.datetime:
     return dt.datetime.fromtimestamp(seconds, dt.timezone.utc)
 
 
+def _open_beneath(folder: Path, rel: Path, uid: int) -> int:
+    """A descriptor of the regular file `folder/rel`, every component opened without following a
+    link (a student may swap a folder for a link between vetting and copying), owned by `uid`."""
+    fd = os.open(folder, os.O_RDONLY | os.O_DIRECTORY | os.O_NOFOLLOW)
+    try:
+        for part in rel.parts[:-1]:
+            nxt = os.open(part, os.O_RDONLY | os.O_DIRECTORY | os.O_NOFOLLOW, dir_fd=fd)
+            os.close(fd)
+            fd = nxt
+        f = os.open(rel.parts[-1], os.O_RDONLY | os.O_NOFOLLOW | os.O_NONBLOCK, dir_fd=fd)
+    finally:
+        os.close(fd)
+    st = os.fstat(f)
+    if not stat.S_ISREG(st.st_mode) or st.st_uid != uid:
+        os.close(f)
+        raise PermissionError(f"{folder / rel} is no longer a regular file of its writer")
+    return f
+
+
 def _claimed_times(folder: Path) -> list[tuple[str, dt.datetime | None]]:
     """The times a student wrote: in the folder's name and in its timestamp.txt."""
     from nbgrader.utils import parse_utc
@@ -84,9 +103,12 @@ def _claimed_times(folder: Path) -> list[tuple[str, dt.datetime | None]]:
     out: list[tuple[str, dt.datetime | None]] = []
     parts = folder.name.rsplit("+", 3)
     texts = [("its name", parts[2] if len(parts) >= 3 else "")]
-    ts = folder / "timestamp.txt"
-    if ts.is_file() and not ts.is_symlink():
-        texts.append(("its timestamp.txt", ts.read_text(errors="replace")[:100].strip()))
+    try:
+        fd = _open_beneath(folder, Path("timestamp.txt"), folder.lstat().st_uid)
+        with os.fdopen(fd, "rb") as f:
+            texts.append(("its timestamp.txt", f.read(100).decode("utf-8", "replace").strip()))
+    except OSError:
+        pass  # none, or not a regular file of the writer
     for where, text in texts:
         try:
             when = parse_utc(text)  # naive, in UTC
@@ -167,10 +189,15 @@ def stage(intake: Intake, exchange: Path, course_id: str, assignment: str) -> Pa
         stamp = sub.server_time.strftime(_FORMAT)
         dest = inbound / f"{sub.claimed}+{assignment}+{stamp}+{n:04d}"
         dest.mkdir()
-        for rel in sub.files:
+        uid = pwd.getpwnam(sub.writer).pw_uid
+        for rel in list(sub.files):
+            try:
+                fd = _open_beneath(sub.path, rel, uid)
+            except OSError as exc:  # changed since it was vetted
+                intake.note(sub.claimed, f"{sub.path.name!r}: {rel} left out ({exc.strerror or exc})")
+                sub.files.remove(rel)
+                continue
             (dest / rel).parent.mkdir(parents=True, exist_ok=True)
-            # copy the bytes of a regular file, never following a link placed after vetting
-            fd = os.open(sub.path / rel, os.O_RDONLY | os.O_NOFOLLOW)
             with os.fdopen(fd, "rb") as src, open(dest / rel, "wb") as out:
                 shutil.copyfileobj(src, out)
         (dest / "timestamp.txt").write_text(stamp)
@@ -178,7 +205,6 @@ def stage(intake: Intake, exchange: Path, course_id: str, assignment: str) -> Pa
             # not made by `nbgrader submit`: without a secret, release_feedback stops for the whole
             # class; with one of the kit's, only this student's feedback cannot find its way back
             (dest / "submission_secret.txt").write_text(secrets.token_hex(64))
-        uid = pwd.getpwnam(sub.writer).pw_uid
         for p in [dest, *dest.rglob("*")]:
             os.lchown(p, uid, -1)  # nbgrader's check_owner: the copy is its writer's
     return exchange

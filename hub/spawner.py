@@ -104,13 +104,14 @@ def _mount(src: str | None, target: str, flags: int, fstype: str | None = None, 
 
 
 def confine(keep: list[str], tmp_size: str = "256m", exchange: str | None = None,
-            inbound: str | None = None) -> None:
+            inbound: int | None = None) -> None:
     """In a new mount namespace (as root, before exec), for a student's server:
     - /tmp and /var/tmp become small tmpfs of this server's own (their pages count against the
       student's memory limit);
     - the exchange (`exchange`, nbgrader's root, holding the course's folder) becomes a view of its
-      own: outbound and feedback as they are, inbound the student's own folder `inbound` (on
-      their volume), the root a tiny tmpfs (nbgrader insists that it be writable);
+      own: outbound and feedback as they are, inbound the student's own folder (on their volume;
+      `inbound` is a descriptor of it, checked when opened: the student cannot swap it for a link
+      afterwards), the root a tiny tmpfs (nbgrader insists that it be writable);
     - the root filesystem and the folders in `keep` become read-only.
     The home is the student's volume, a mount of its own, and stays writable. So a student's
     server can write nowhere but the student's own volume and memory."""
@@ -142,11 +143,11 @@ def confine(keep: list[str], tmp_size: str = "256m", exchange: str | None = None
             os.makedirs(p, exist_ok=True)
             _mount(f"/proc/self/fd/{fd}", p, MS_BIND)
             ro.append(p)
-        if inbound:
+        if inbound is not None:
             for course in {os.path.dirname(p) for p in shown}:
                 target = os.path.join(course, "inbound")
                 os.makedirs(target, exist_ok=True)
-                _mount(inbound, target, MS_BIND)
+                _mount(f"/proc/self/fd/{inbound}", target, MS_BIND)
                 _mount(None, target, MS_REMOUNT | MS_BIND | MS_NOSUID | MS_NODEV)
     for target in ro:
         _mount(None, target, MS_REMOUNT | MS_BIND | MS_RDONLY | MS_NOSUID | MS_NODEV)
@@ -168,6 +169,7 @@ class ClassSpawner(LocalProcessSpawner):
 
     _cgroups: list[Path] = []
     _confined: bool = False
+    _fds: list[int] = []
 
     def make_preexec_fn(self, name):
         drop_root = super().make_preexec_fn(name)
@@ -175,7 +177,10 @@ class ClassSpawner(LocalProcessSpawner):
         tasks = self.tasks_limit
         confined = self._confined
         keep, tmp_size, exchange = list(self.keep), self.tmp_size, self.exchange or None
-        inbound = str(volumes.inbound_of(self._home_path())) if confined else None
+        # opened and checked here, in the hub, before the fork: what preexec binds is this folder
+        inbound = volumes.open_inbound(self._home_path()) if confined else None
+        if inbound is not None:
+            self._fds.append(inbound)
 
         def preexec() -> None:
             # still root here (after fork, before exec): join the student's cgroups, confine, drop
@@ -186,6 +191,7 @@ class ClassSpawner(LocalProcessSpawner):
                 resource.setrlimit(resource.RLIMIT_NPROC, (tasks, tasks))
             if confined:
                 confine(keep, tmp_size, exchange, inbound)
+                os.close(inbound)
             drop_root()
 
         return preexec
@@ -225,7 +231,13 @@ class ClassSpawner(LocalProcessSpawner):
             ", ".join(map(str, self._cgroups)) or "none",
             "".join(f"; {k} limit NOT enforced by a cgroup" for k, ok in held.items() if not ok),
         )
-        return await super().start()
+        self._fds = []
+        try:
+            return await super().start()
+        finally:  # the child has its copy (preexec runs before close_fds); the hub's is not needed
+            for fd in self._fds:
+                os.close(fd)
+            self._fds = []
 
     async def stop(self, now=False):
         await super().stop(now=now)

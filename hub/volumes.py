@@ -12,13 +12,15 @@ from __future__ import annotations
 import os
 import pwd
 import shutil
+import stat
 import subprocess
 import tempfile
 import time
 from pathlib import Path
 
 __all__ = [
-    "INBOUND", "available", "ensure", "inbound_of", "is_mounted", "make_inbound", "parse_size", "release",
+    "INBOUND", "available", "ensure", "inbound_of", "is_mounted", "make_inbound", "open_inbound",
+    "parse_size", "release",
 ]
 
 INBOUND = ".colorlab-inbound"  # a student's own inbound, on their volume (root's, 1733)
@@ -30,15 +32,36 @@ def inbound_of(home: Path) -> Path:
 
 def make_inbound(home: Path) -> Path:
     """The student's own inbound: root's folder 1733 in their home (write, not list; the sticky
-    bit keeps each entry its writer's)."""
+    bit keeps each entry its writer's). The home is the student's: whatever stands at that name
+    and is not root's folder is moved aside, and the folder is set up through a descriptor opened
+    without following links, so a link swapped in meanwhile makes it fail, never touch its target."""
     d = inbound_of(home)
-    if d.is_symlink() or (d.exists() and (not d.is_dir() or d.stat().st_uid != 0)):
-        os.rename(d, home / f"{INBOUND}.not-root-{int(time.time())}")  # the student's own: out of the way
-    d.mkdir(exist_ok=True)
-    os.chown(d, 0, 0)
-    os.chmod(d, 0o1733)
+    try:
+        st = os.lstat(d)
+    except FileNotFoundError:
+        st = None
+    if st is not None and not (stat.S_ISDIR(st.st_mode) and st.st_uid == 0):
+        os.rename(d, home / f"{INBOUND}.not-root-{int(time.time())}")
+        st = None
+    if st is None:
+        os.mkdir(d, 0o700)
+    fd = os.open(d, os.O_RDONLY | os.O_DIRECTORY | os.O_NOFOLLOW)
+    try:
+        os.fchown(fd, 0, 0)
+        os.fchmod(fd, 0o1733)
+    finally:
+        os.close(fd)
     return d
 
+
+def open_inbound(home: Path) -> int:
+    """A descriptor (O_PATH) of the student's inbound, checked to be root's folder; OSError if not."""
+    fd = os.open(inbound_of(home), os.O_PATH | os.O_DIRECTORY | os.O_NOFOLLOW)
+    st = os.fstat(fd)
+    if st.st_uid != 0 or stat.S_IMODE(st.st_mode) != 0o1733:
+        os.close(fd)
+        raise PermissionError(f"{inbound_of(home)} is not the hub's (owner {st.st_uid}, mode {st.st_mode:o})")
+    return fd
 
 
 def parse_size(text: str) -> int:

@@ -90,3 +90,47 @@ def test_a_claimed_time_off_by_more_than_a_minute_is_reported(tmp_path, users):
     assert any("its name claims 2026-01-01 00:00:00 UTC" in n for n in notes), notes
     assert any("its timestamp.txt holds no readable time" in n for n in notes), notes
     assert any("not made by nbgrader submit" in n for n in notes), notes
+
+
+def test_a_folder_swapped_for_a_link_after_vetting_is_not_followed(tmp_path, users):
+    nobody, _ = users
+    inbound = tmp_path / "inbound"
+    inbound.mkdir()
+    now = dt.datetime.now(dt.timezone.utc).strftime("%Y-%m-%d %H:%M:%S.%f UTC")
+    own = _folder(inbound, f"nobody+{A}+{now}+r", nobody, now, {"submission_secret.txt": b"s"})
+    (own / "etc").mkdir()
+    (own / "etc" / "hostname").write_text("mine")
+    for p in (own / "etc", own / "etc" / "hostname"):
+        os.lchown(p, nobody.pw_uid, nobody.pw_gid)
+    found = intake.vet([inbound], A, {"nobody"}, tmp_path / "aside")
+    assert Path("etc/hostname") in found.accepted[0].files
+    # between vetting and copying, the student swaps the folder for a link to the system's /etc
+    (own / "etc" / "hostname").unlink()
+    (own / "etc").rmdir()
+    (own / "etc").symlink_to("/etc")
+    staged = intake.stage(found, tmp_path / "staging", "colorlab", A)
+    (copy,) = (staged / "colorlab" / "inbound").iterdir()
+    assert not (copy / "etc").exists()
+    assert any("etc/hostname left out" in n for n in found.notes["nobody"]), found.notes
+
+
+def test_a_students_own_inbound_cannot_be_a_link_to_somewhere_else(tmp_path):
+    if os.geteuid() != 0:
+        pytest.skip("needs root")
+    import volumes
+
+    home = tmp_path / "home"
+    home.mkdir()
+    target = tmp_path / "elsewhere"
+    target.mkdir(mode=0o755)
+    (home / volumes.INBOUND).symlink_to(target)  # planted by the student before the hub set it up
+    made = volumes.make_inbound(home)
+    assert not made.is_symlink() and made.stat().st_uid == 0 and (made.stat().st_mode & 0o7777) == 0o1733
+    assert (target.stat().st_mode & 0o7777) == 0o755  # the link's target was not touched
+    assert any(p.name.startswith(f"{volumes.INBOUND}.not-root-") for p in home.iterdir())
+    fd = volumes.open_inbound(home)
+    os.close(fd)
+    os.rename(made, home / "gone")
+    (home / volumes.INBOUND).symlink_to(target)  # swapped again: the hub refuses to bind it
+    with pytest.raises(OSError):
+        volumes.open_inbound(home)
