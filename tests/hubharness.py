@@ -277,7 +277,10 @@ class Kernel:
         assert r.status_code == 201, r.text
         kid = r.json()["id"]
         ws_url = f"ws://127.0.0.1:{hub.port}/user/{user}/api/kernels/{kid}/channels"
-        ws = await websocket_connect(HTTPRequest(ws_url, headers={"Authorization": f"token {hub.token}"}))
+        headers = {"Authorization": f"token {hub.token}"}
+        # a class starting its kernels at once on a busy machine: tornado's 20 s default is short
+        request = HTTPRequest(ws_url, headers=headers, connect_timeout=180, request_timeout=180)
+        ws = await websocket_connect(request)
         return cls(hub, user, kid, ws)
 
     async def run(self, code: str, timeout: float = 300) -> str:
