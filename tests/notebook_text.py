@@ -11,6 +11,8 @@ import html
 import json
 import re
 
+from colorlab.world.data import load_samples
+
 # Run first: every figure saved (inline display, the animation's frames) records its text.
 SETUP = r'''
 import json as _cl_json
@@ -78,6 +80,23 @@ def _html_text(text: str) -> str:
     return html.unescape(re.sub(r"<[^>]+>", " ", text))
 
 
+# Words that stay English in a Korean lesson: identifiers of the library, OpenCV, ROS and Python,
+# units and the names of colour spaces. Anything else English that a Korean run shows fails.
+ALLOWED_ENGLISH = {
+    "BGR", "RGB", "HSV", "OpenCV", "NumPy", "ROS", "px", "rad", "ms", "MB", "KB", "Hz", "OR", "IoU",
+    "True", "False", "None", "ValueError", "AssertionError", "HSVRange", "FollowerConfig", "ok",
+    "uint8", "dtype", "shape", "cv2", "np", "cl", "rgb8", "bgr8", "min_area", "stop_area",
+    "red", "orange", "green", "blue", "yellow", "purple", "custom", "both", "auto", "always", "never",
+    "none", "horizontal", "vertical", "gain", "bbox", "centroid", "contour", "moments", "inRange",
+    "Fast", "DDS", "RMW_IMPLEMENTATION", "ROS_DOMAIN_ID", "Humble", "TurtleBot3", "Linux", "PC",
+    "export", "unset", "ros2", "run", "color_follower", "color_follower_node", "params", "yaml",
+    "file", "bag", "SHM", "UDP", "cv_bridge", "rclpy", "pip", "apt", "numpy", "participant",
+    "pos", "hit", "err", "neg", "FP", "group", "tag", "all", "real", "synthetic", "misses",
+    "frames", "args", "ros", "FASTRTPS_DEFAULT_PROFILES_FILE", "XML", "Ctrl-S",
+}
+ALLOWED_ENGLISH |= {"msg", "kernel", "colorlab", "pkg", "prefix", "launch", "color", "source"}
+ALLOWED_ENGLISH |= {t for s in load_samples() for t in s.tags}   # the samples' tags, as evaluate names them
+
 _WIDGET = "application/vnd.jupyter.widget-view+json"
 _WORD = re.compile(r"[A-Za-z][A-Za-z0-9_.'/*-]*")
 
@@ -106,4 +125,4 @@ def english_words(text: str, allowed: set[str], own: set[str] = frozenset()) -> 
     return found
 
 
-__all__ = ["DUMP", "SETUP", "code_words", "english_words", "figures", "shown_text"]
+__all__ = ["ALLOWED_ENGLISH", "DUMP", "SETUP", "code_words", "english_words", "figures", "shown_text"]

@@ -103,6 +103,11 @@ def test_a_korean_failure_reads_korean_with_the_korean_menu_path_and_particles(t
     reasons = [line for line in failed if "AssertionError" in line]
     assert reasons and all(re.search(r"AssertionError: .*[가-힣]", line) for line in reasons), failed
     assert "PASS" not in out and "FAIL" not in out and " pt " not in out
+    from notebook_text import ALLOWED_ENGLISH, code_words, english_words  # the lessons' detector
+    own = code_words("\n".join(c.source for c in nb.cells if c.cell_type == "code"))  # the tests' labels
+    allowed = ALLOWED_ENGLISH | {"NaN", "NotImplementedError", "YOUR", "CODE", "HERE"}
+    english = [w for line in out.splitlines() for w in english_words(line, allowed, own)]
+    assert not english, english
     checkwork.check_my_work(path, history=["def my_steer(e, g, t, m):\n    return 1.0\n"])
     refused = capsys.readouterr().out
     assert "파일 > Notebook 저장" in refused and "File > Save" not in refused

@@ -216,23 +216,7 @@ def test_notebook_runs_headless(path, tmp_path, monkeypatch):
     site.keep_executed(path, lesson)                # the course site is built from this run (test_site.py)
 
 
-# Words that stay English in a Korean lesson: identifiers of the library, OpenCV, ROS and Python,
-# units and the names of colour spaces. Anything else English that a Korean run shows fails.
-ALLOWED_ENGLISH = {
-    "BGR", "RGB", "HSV", "OpenCV", "NumPy", "ROS", "px", "rad", "ms", "MB", "KB", "Hz", "OR", "IoU",
-    "True", "False", "None", "ValueError", "AssertionError", "HSVRange", "FollowerConfig", "ok",
-    "uint8", "dtype", "shape", "cv2", "np", "cl", "rgb8", "bgr8", "min_area", "stop_area",
-    "red", "orange", "green", "blue", "yellow", "purple", "custom", "both", "auto", "always", "never",
-    "none", "horizontal", "vertical", "gain", "bbox", "centroid", "contour", "moments", "inRange",
-    "Fast", "DDS", "RMW_IMPLEMENTATION", "ROS_DOMAIN_ID", "Humble", "TurtleBot3", "Linux", "PC",
-    "export", "unset", "ros2", "run", "color_follower", "color_follower_node", "params", "yaml",
-    "file", "bag", "SHM", "UDP", "cv_bridge", "rclpy", "pip", "apt", "numpy", "participant",
-    "pos", "hit", "err", "neg", "FP", "group", "tag", "all", "real", "synthetic", "misses",
-    "frames", "args", "ros", "FASTRTPS_DEFAULT_PROFILES_FILE", "XML", "Ctrl-S",
-}
-ALLOWED_ENGLISH |= {"msg", "kernel", "colorlab", "pkg", "prefix", "launch", "color", "source"}
-ALLOWED_ENGLISH |= {t for s in __import__("colorlab.world.data", fromlist=["load_samples"]).load_samples()
-                    for t in s.tags}               # the samples' tags, as evaluate's table names them
+ALLOWED_ENGLISH = notebook_text.ALLOWED_ENGLISH
 KOREAN_SAYS = {
     "00": ["ValueError: 이미지 데이터가"],
     "06": ["화면 전체 307,200 px의 절반이 넘습니다"],
@@ -241,8 +225,10 @@ KOREAN_SAYS = {
 }
 
 
-def _overlap(a, b, slack=1.0) -> bool:
-    return a[0] < b[2] - slack and b[0] < a[2] - slack and a[1] < b[3] - slack and b[1] < a[3] - slack
+def _overlap(a, b, clearance=2.0) -> bool:
+    """Two labels' boxes touch or come closer than `clearance` px: they read as one."""
+    return a[0] < b[2] + clearance and b[0] < a[2] + clearance and a[1] < b[3] + clearance \
+        and b[1] < a[3] + clearance
 
 
 def _assert_figures_readable(figs) -> None:

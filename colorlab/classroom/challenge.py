@@ -10,46 +10,30 @@ from typing import Any
 import numpy as np
 
 from ..world.challenge import PUBLIC, Challenge, Episode, run_episode
-from .lang import current
+from .lang import current, tr
 
 __all__ = ["challenge_preview", "preview_table", "show_scenarios"]
 
-# The words of this module in each language (Korean: 합니다체).
-NAMES_KO = {
-    "red ball ahead": "바로 앞의 빨간 공",
-    "blue ball to the side": "옆쪽의 파란 공",
-    "green ball in dim light": "어두운 조명 속 초록 공",
-    "red ball, orange ball beside it": "빨간 공과 그 옆의 주황 공",
-    "no ball at all": "공이 없음",
-}
-HEAD = {
-    "en": ("scenario", "reached", "time to stop (s)", "path (m)", "oscillation (/s)", "collided",
-           "bad commands", "score"),
-    "ko": ("시나리오", "도달", "정지 시간 (s)", "이동 거리 (m)", "진동 (회/s)", "충돌", "잘못된 명령",
-           "점수"),
-}
-TOTAL = {"en": "mean score {s:.1f} / 100, reached {r} of {n}",
-         "ko": "평균 점수 {s:.1f} / 100, {n}개 중 {r}개 도달"}
-GOAL = {"en": {"reach": "stop 0.15-0.6 m in front of the ball, facing it",
-               "stay": "no ball to follow: stay put"},
-        "ko": {"reach": "공을 마주 보고 0.15-0.6 m 앞에서 멈춥니다",
-               "stay": "따라갈 공이 없으니 제자리에 있습니다"}}
-YES = {"en": ("yes", "no"), "ko": ("예", "아니요")}
+# The words this module shows: English here, the other languages in the catalogue (lang.tr)
+HEAD = ("scenario", "reached", "time to stop (s)", "path (m)", "oscillation (/s)", "collided",
+        "bad commands", "score")
+TOTAL = "mean score {s:.1f} / 100, reached {r} of {n}"
+GOAL = {"reach": "stop 0.15-0.6 m in front of the ball, facing it", "stay": "no ball to follow: stay put"}
 
 
 def _lang(lang: str | None) -> str:
-    return lang if lang in HEAD else current()
+    return lang or current()
 
 
 def _name(c: Challenge, lang: str) -> str:
-    return NAMES_KO.get(c.name, c.name) if lang == "ko" else c.name
+    return tr(c.name, lang)
 
 
 def preview_table(episodes: Sequence[Episode], lang: str | None = None) -> str:
     """The scores as a Markdown table, then the mean score and how many were reached."""
     lg = _lang(lang)
-    yes, no = YES[lg]
-    head = HEAD[lg]
+    yes, no = tr("yes", lg), tr("no", lg)
+    head = [tr(h, lg) for h in HEAD]
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for e in episodes:
         m = e.metrics
@@ -60,7 +44,7 @@ def preview_table(episodes: Sequence[Episode], lang: str | None = None) -> str:
     n = len(episodes)
     mean = sum(e.score for e in episodes) / n if n else 0.0
     reached = sum(bool(e.metrics["reached"]) for e in episodes)
-    return "\n".join(lines) + "\n\n" + TOTAL[lg].format(s=mean, r=reached, n=n)
+    return "\n".join(lines) + "\n\n" + tr(TOTAL, lg, s=mean, r=reached, n=n)
 
 
 def show_scenarios(scenarios: Sequence[Challenge] = PUBLIC, lang: str | None = None) -> None:
@@ -79,7 +63,7 @@ def show_scenarios(scenarios: Sequence[Challenge] = PUBLIC, lang: str | None = N
         scene = _scene_at(s, 0.0, (bot.camera_forward_m, 0.0, 0.0), target, (tx, ty), c.seed * 100003)
         upright = camera_frame(scene, bot.camera, 0.5)[::-1, ::-1]     # the camera hangs upside down
         frames.append(np.ascontiguousarray(upright))
-        titles.append(f"{_name(c, lg)}\n({GOAL[lg][c.goal]})")
+        titles.append(f"{_name(c, lg)}\n({tr(GOAL[c.goal], lg)})")
     show_images(*frames, titles=titles, width=3.6, cols=3)
 
 

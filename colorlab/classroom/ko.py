@@ -73,7 +73,7 @@ KO: dict[str, str] = {
     "final": "최종 거리",
     "frame": "프레임",
     "yes": "예",
-    "no": "아니오",
+    "no": "아니요",
     "{stopped} {yes_no}, {collided} {hit}, {final} {distance:.2f} m":
         "{stopped} {yes_no}, {collided} {hit}, {final} {distance} m",
     "t={t:.1f}s  {reason}  v={v:.2f} w={w:+.2f}": "t={t}s  {reason}  v={v} w={w}",
@@ -305,6 +305,22 @@ KO: dict[str, str] = {
     "what the robot would have commanded": "로봇이 보냈을 명령",
     "{n} frames over {t:.1f} s": "{t}초 동안 프레임 {n}개",
     "; angular.z from {lo:+.2f} to {hi:+.2f} rad/s": "; angular.z {lo} ~ {hi} rad/s",
+    # --- the open challenge (colorlab.classroom.challenge, ex6) ------------------------------
+    "red ball ahead": "바로 앞의 빨간 공",
+    "blue ball to the side": "옆쪽의 파란 공",
+    "green ball in dim light": "어두운 조명 속 초록 공",
+    "red ball, orange ball beside it": "빨간 공과 그 옆의 주황 공",
+    "no ball at all": "공이 없음",
+    "scenario": "시나리오",
+    "reached": "도달",
+    "time to stop (s)": "정지 시간 (s)",
+    "path (m)": "이동 거리 (m)",
+    "oscillation (/s)": "진동 (회/s)",
+    "bad commands": "잘못된 명령",
+    "score": "점수",
+    "mean score {s:.1f} / 100, reached {r} of {n}": "평균 점수 {s} / 100, {n}개 중 {r}개 도달",
+    "stop 0.15-0.6 m in front of the ball, facing it": "공을 마주 보고 0.15-0.6 m 앞에서 멈춥니다",
+    "no ball to follow: stay put": "따라갈 공이 없으니 제자리에 있습니다",
     # --- check my work (colorlab.classroom.checkwork) -------------------------------------------
     "{path}: no such notebook here. Run check_my_work with this notebook's file name.":
         "{path}: 이 폴더에 그런 노트북이 없습니다. 지금 노트북의 파일 이름으로 check_my_work를 실행하십시오.",
@@ -328,6 +344,8 @@ KO: dict[str, str] = {
         "커널이 여기서 멈췄습니다: quit()이나 exit()는 노트북을 끝내므로 채점에서는 여기부터 모든 "
         "테스트가 0점입니다. 그 호출을 지우십시오",
     # the answer checks (colorlab.classroom.answers), as a test cell reports them
+    "value": "값",
+    "result": "결과",
     "{name}: expected a numpy array, got {kind}": "{name}: NumPy 배열이어야 하는데 {kind}{이/가} 왔습니다",
     "{name}: expected dtype uint8, got {dtype}": "{name}: dtype이 uint8이어야 하는데 {dtype}입니다",
     "{name}: expected shape {expected}, got {got}": "{name}: 모양(shape)이 {expected}여야 하는데 {got}입니다",
