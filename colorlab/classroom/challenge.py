@@ -132,4 +132,4 @@ def _to_animate(episodes: Sequence[Episode], animate: bool | str) -> list[Episod
         best = max(episodes, key=lambda e: e.score)
         worst = min(episodes, key=lambda e: e.score)
         return [best] if best is worst else [best, worst]
-    return [e for e in episodes if animate in (e.challenge.name, NAMES_KO.get(e.challenge.name))]
+    return [e for e in episodes if animate in (e.challenge.name, tr(e.challenge.name, "ko"))]
