@@ -22,7 +22,8 @@ def test_the_test_process_checks_fields_as_humble_does():
 
 def test_node_answers_the_camera_rate_while_a_viewer_watches(ros, tmp_path):
     """640x480 at 30 Hz from a camera process with the robot's profile, debug and mask viewed:
-    the node must take at least 80% of the frames (it took 20-25% assigning `bytes`)."""
+    the node must take at least 80% of the frames and publish both images for 80% of them (with
+    `bytes` it took 20-25% of the frames)."""
     import frame_delivery
 
     start, t = ros
@@ -32,6 +33,7 @@ def test_node_answers_the_camera_rate_while_a_viewer_watches(ros, tmp_path):
     r = frame_delivery.watched(t, node, env, 6.0, tmp_path)
     print(r)
     assert r["sent"] >= 0.9 * 6.0 * 30
-    assert r["debug_images"] >= 2 * r["frames"] - 2, "the viewer was not watching both images"
     assert r["frames"] >= 0.8 * r["sent"], r
+    # debug images go out from their own thread, newest first: the viewer too gets 80% of both
+    assert r["debug_images"] >= 0.8 * 2 * r["sent"], r
     assert r["bad_frames"] == r["errors"] == 0
