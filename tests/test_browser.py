@@ -119,20 +119,22 @@ def _shut_down_kernels(url: str, token: str) -> None:
         urllib.request.urlopen(req, timeout=30).read()
 
 
-def visit_every_lesson(page, url: str, token: str, folder: str, lang: str) -> list[str]:
-    """Open every lesson as a student does (nothing run) and return its first heading as drawn;
+def visit_every_lesson(page, url: str, token: str, lang: str) -> list[str]:
+    """Open every lesson from the file browser, as a student does (nothing run; no page reload,
+    so one lesson takes about a second), and return its first heading as drawn.
     COLORLAB_SCREENSHOT_DIR, when set, gets a screenshot of each for a person to look at."""
     headings = []
     for name in LESSONS:
-        page.goto(f"{url}/lab/tree/{folder}{name}?reset&token={token}")
-        heading = page.locator(".jp-MarkdownOutput h1").first
+        page.locator(".jp-DirListing-item", has_text=name).first.dblclick()
+        heading = page.locator(".jp-NotebookPanel:not(.lm-mod-hidden) .jp-MarkdownOutput h1",
+                               has_text=re.compile("^" + name[:2])).first
         heading.wait_for(state="visible", timeout=90_000)
-        page.wait_for_timeout(300)                   # the fonts of the first screen settle
         headings.append(heading.inner_text())
         shots = os.environ.get("COLORLAB_SCREENSHOT_DIR")
         if shots:
+            page.wait_for_timeout(300)               # the fonts of the first screen settle
             page.screenshot(path=str(Path(shots) / f"{lang}_{Path(name).stem}.png"))
-        _shut_down_kernels(url, token)
+        _shut_down_kernels(url, token)                # one kernel at a time on a 2-core machine
     return headings
 
 
@@ -201,7 +203,7 @@ def test_moving_a_slider_redraws_the_mask(lab):
         if os.environ.get("COLORLAB_SCREENSHOT"):         # for a person to look at
             mask.scroll_into_view_if_needed()
             page.screenshot(path=os.environ["COLORLAB_SCREENSHOT"])
-        headings = visit_every_lesson(page, url, token, "", "en")
+        headings = visit_every_lesson(page, url, token, "en")
         browser.close()
     assert not outside, f"a lesson page asked outside this machine for: {outside[:5]}"
     assert [h[:2] for h in headings] == [f"{i:02d}" for i in range(len(LESSONS))], headings
@@ -281,7 +283,7 @@ def test_a_korean_student_sees_korean_lessons_their_exercises_and_reads_a_pixel(
         page.locator(".lm-MenuBar-itemLabel", has_text="파일").first.click()
         file_menu = page.locator(".lm-Menu-itemLabel").all_inner_texts()
         page.keyboard.press("Escape")
-        headings = visit_every_lesson(page, url, token, "lessons/", "ko")
+        headings = visit_every_lesson(page, url, token, "ko")
         browser.close()
     assert not outside, f"a lesson page asked outside this machine for: {outside[:5]}"
     assert all(HANGUL.search(h) for h in headings) and len(headings) == len(LESSONS), headings

@@ -132,10 +132,24 @@ def test_a_korean_exercise_reaches_the_grader_with_its_locked_cells_unchanged(pa
 def test_each_lesson_names_its_section_asks_to_predict_and_points_at_an_exercise(path):
     en, ko = _md(path), _md(path.parent / "ko" / path.name)
     assert re.search(r"lecture's sections? \d", en[0]), "the first cell names the lecture section"
-    assert re.search(r"강의 \d+(~\d+)?절", ko[0])
+    assert re.search(r"강의 \d+(\\?~\d+)?절", ko[0])
     assert any("**Predict, then run.**" in t for t in en)
     assert any("**먼저 예측하고 실행해 보십시오.**" in t for t in ko)
     assert re.search(r"`ex\d_\w+`", en[-1]) and re.search(r"`ex\d_\w+`", ko[-1])
+
+
+def test_no_korean_paragraph_turns_into_strikethrough():
+    """'4~5절, 6~8절' in one paragraph renders as ~~strikethrough~~ between the tildes: a range's
+    tilde is escaped (4\\~5절) when another follows in the same paragraph."""
+    bad = []
+    texts = [(p.name, t) for p in KOREAN for t in _md(p)]
+    texts += [(p.name, p.read_text(encoding="utf-8"))
+              for p in (i18n.I18N / "ko" / "exercises").glob("*/*.md")]
+    for name, text in texts:
+        for para in re.split(r"\n\s*\n", re.sub(r"```.*?```", "", text, flags=re.S)):
+            if len(re.findall(r"(?<!\\)~", re.sub(r"`[^`]*`", "", para))) >= 2:
+                bad.append(f"{name}: {para[:80]}")
+    assert not bad, bad
 
 
 def test_korean_text_is_written_in_hapnida_style():

@@ -46,7 +46,6 @@ KO: dict[str, str] = {
         "색상 상한 {hue_high}: 마스크 {mask}, 가장 큰 윤곽선 안의 면적 {area} px",
     # --- lessons 05-07: plots -----------------------------------------------------------------
     "deadband": "불감대(허용 오차)",
-    "gain {gain}": "gain {gain}",
     "robot path": "로봇 경로",
     "ball": "공",
     "end": "끝",
@@ -66,7 +65,6 @@ KO: dict[str, str] = {
     "linear.x (m/s)": "linear.x (m/s)",
     "linear.x (m/s), offset": "linear.x (m/s), 세로로 띄움",
     "area": "면적",
-    "stop_area (px)": "stop_area (px)",
     "final_distance_m": "최종 거리 (m)",
     "stopped": "정지",
     "collided": "충돌",
@@ -118,7 +116,6 @@ KO: dict[str, str] = {
     "choose a larger distance":
         "{need} px는 화면 전체 {frame} px의 절반이 넘습니다: 공이 너무 가까워 전체가 보이지 "
         "않으니 더 먼 거리를 고르십시오",
-    "{distance} m: ValueError: {err}": "{distance} m: ValueError: {err}",
     "{distance} m from a 0.10 m-radius ball: stop_area {area:,.0f} px":
         "반지름 0.10 m인 공에서 {distance} m: stop_area {area} px",
     # --- the HSV tuner (widgets.HSVTuner) -------------------------------------------------------
@@ -195,7 +192,6 @@ KO: dict[str, str] = {
     # --- lesson 00: colorlab.rosimg's refusals ---------------------------------------------------
     "image data is {size} bytes, expected step*height = {step}*{h} = {need}":
         "이미지 데이터가 {size}바이트입니다. step*height = {step}*{h} = {need}바이트여야 합니다",
-    "top-left: {a}  bottom-right: {b}": "왼쪽 위: {a}  오른쪽 아래: {b}",
     # --- lesson 02: `colorlab evaluate` (colorlab.tools.cli) ----------------------------------
     "by {by} ({n} samples)": "{by}별 (샘플 {n}개)",
     "negative, found something": "목표가 없는 샘플인데 무언가를 찾음",
@@ -339,10 +335,6 @@ KO: dict[str, str] = {
     "passed": "통과",
     "wrote to stderr (the grader scores that 0): {text}":
         "stderr에 출력했습니다(채점에서는 0점입니다): {text}",
-    "the kernel stopped here: quit() or exit() ends the notebook, and the grader scores every test "
-    "from here on 0; remove that call":
-        "커널이 여기서 멈췄습니다: quit()이나 exit()는 노트북을 끝내므로 채점에서는 여기부터 모든 "
-        "테스트가 0점입니다. 그 호출을 지우십시오",
     # the answer checks (colorlab.classroom.answers), as a test cell reports them
     "value": "값",
     "result": "결과",
@@ -365,8 +357,6 @@ KO: dict[str, str] = {
         "None이어야 하는데({min_area} px 이상인 영역이 없음) {value}{이/가} 왔습니다",
     "expected about ({area}, {cx}, {cy}) (area within 8 %, centroid within 1.5 px), got {got}":
         "약 ({area}, {cx}, {cy})여야 하는데(면적 8 %, 중심점 1.5 px 이내) {got}{이/가} 왔습니다",
-    "input changed: {name} must not change the mask it is given":
-        "입력이 바뀌었습니다: {name}{은/는} 받은 마스크를 바꾸면 안 됩니다",
     # --- hints for check my work (colorlab.classroom.hints) -------------------------------------
     "This function is still the stub: write it where it says YOUR CODE HERE, run its cell, save, "
     "and check again.":
@@ -407,8 +397,4 @@ KO: dict[str, str] = {
     "through hue 0 (low hue above high hue).":
         "일부 픽셀이 다릅니다: 범위의 양 끝을 포함(<=)했는지, 그리고 빨간색처럼 하한 색상이 상한보다 "
         "큰 범위가 색상 0을 넘어 이어지는지 확인하십시오.",
-    "Your function changed the mask it was given: work on a copy (`mask.copy()`) or on new arrays.":
-        "함수가 받은 마스크를 바꿨습니다: 복사본(`mask.copy()`)이나 새 배열에서 작업하십시오.",
-    "quit() or exit() ends the kernel: every test after it scores 0. Remove the call.":
-        "quit()이나 exit()는 커널을 끝냅니다: 그 뒤의 테스트는 모두 0점입니다. 그 호출을 지우십시오.",
 }
