@@ -43,18 +43,18 @@ TEXT = {
         "lessons": "Lessons", "exercises": "Exercises",
         "lessons_intro": "The nine lessons, run with their figures. To run them yourself and move the "
                          "sliders, open them in JupyterLab (`./kit lab`).",
-        "exercises_intro": "The five graded exercises as a student receives them: the statements, "
-                           "without the code cells. Open them in JupyterLab to work on them.",
+        "exercises_intro": "The graded exercises as a student receives them: the statements, without "
+                           "the code cells. Open them in JupyterLab to work on them.",
         "ex_note": "This page shows the exercise's text only. The notebook with its function stubs and "
                    "its visible tests is in `exercises/` of your lab folder (or on the class hub).",
     },
     "ko": {
         "widget": "JupyterLab에서는 슬라이더, 클릭, 버튼으로 움직이는 위젯입니다(`./kit lab`으로 "
-                  "레슨을 엽니다). 여기서는 처음 모습을 그림으로 보여 줍니다.",
-        "lessons": "레슨", "exercises": "과제",
-        "lessons_intro": "아홉 개의 레슨을 실행한 결과와 그림입니다. 직접 실행하고 슬라이더를 움직여 보려면 "
-                         "JupyterLab에서 여십시오(`./kit lab --lang ko`).",
-        "exercises_intro": "학생이 받는 다섯 개의 채점 과제의 설명입니다. 코드 셀은 싣지 않습니다. "
+                  "강의 노트북을 엽니다). 여기서는 처음 모습을 그림으로 보여 줍니다.",
+        "lessons": "강의 노트북", "exercises": "과제",
+        "lessons_intro": "아홉 개의 강의 노트북(00~08강)을 실행한 결과와 그림입니다. 직접 실행하고 "
+                         "슬라이더를 움직여 보려면 JupyterLab에서 여십시오(`./kit lab --lang ko`).",
+        "exercises_intro": "학생이 받는 채점 과제의 설명입니다. 코드 셀은 싣지 않습니다. "
                            "과제를 풀려면 JupyterLab에서 여십시오.",
         "ex_note": "이 페이지에는 과제의 설명만 있습니다. 함수의 뼈대와 공개 테스트가 든 노트북은 "
                    "실습 폴더의 `exercises/`(또는 수업 허브)에 있습니다.",
