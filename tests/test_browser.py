@@ -149,7 +149,12 @@ def run_all_until(page, menu: str, item, target, seconds: float = 240.0):
         dialog = page.locator(".jp-Dialog .jp-mod-accept")
         if dialog.count():
             dialog.first.click()
-        page.locator(".jp-Cell.jp-CodeCell").first.click()        # focus the notebook
+        try:
+            page.locator(".jp-Cell.jp-CodeCell").first.click(timeout=10_000)   # focus the notebook
+        except Exception:                  # a dialog opened after the look above took the click
+            if time.monotonic() > deadline:
+                raise
+            continue
         page.locator(".lm-MenuBar-itemLabel", has_text=menu).first.click()
         page.locator(".lm-Menu-itemLabel", has_text=item).first.click()
         try:

@@ -204,3 +204,16 @@ def test_the_benchmarks_page_names_the_machine_of_each_result(site):
         assert rec["machine"]["cpu"] in text
     if "bench" in records:
         assert any((out / "en" / "_images").glob("bench_ratio_en*.png"))
+
+
+def test_the_readmes_and_contributing_link_only_to_files_that_exist():
+    for name in ("README.md", "README.ko.md", "CONTRIBUTING.md", "CHANGELOG.md"):
+        text = re.sub(r"`[^`\n]*`", "", (ROOT / name).read_text(encoding="utf-8"))   # not code
+        for target in re.findall(r"\]\(([^)\s]+)\)", text):
+            if urlsplit(target).scheme:
+                continue
+            path = urlsplit(target).path
+            assert (ROOT / path).exists(), f"{name}: {target} does not exist"
+    readme = (ROOT / "README.md").read_text(encoding="utf-8")
+    assert len(readme.splitlines()) <= 130 and len((ROOT / "README.ko.md").read_text().splitlines()) <= 130
+    assert "./kit lab" in readme and "./kit test" in readme
