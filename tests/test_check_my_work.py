@@ -139,6 +139,20 @@ def test_common_mistakes_get_a_hint_in_plain_words(ename, evalue, en_words, ko_w
     assert ko_words in (hints.hint(ename, evalue, "ko") or "")
 
 
+def test_quit_in_an_answer_cell_stops_that_cell_only_as_in_the_grader(tmp_path):
+    """The grader's rule (a mutation row in test_grading_mutations.py): quit() after correct
+    functions stops its own cell; the kernel and the check go on."""
+    path = _student_copy(tmp_path, solved=True)
+    nb = nbformat.read(path, as_version=4)
+    cell = next(c for c in nb.cells if c.metadata.get("nbgrader", {}).get("solution"))
+    cell.source += "\nquit()\n"
+    at = nb.cells.index(cell) + 1              # a later cell that takes a while: the kernel's loop
+    nb.cells.insert(at, nbformat.v4.new_code_cell("import time\ntime.sleep(1.0)"))   # would stop in it
+    nbformat.write(nb, path)
+    results = checkwork.check_notebook(path)
+    assert results and all(r.passed for r in results), [r.message for r in results]
+
+
 def test_unknown_errors_get_no_made_up_hint():
     assert hints.hint("ZeroDivisionError", "division by zero") is None
 

@@ -17,7 +17,22 @@ from pathlib import Path
 from .hints import hint
 from .lang import notebook_lang, tr
 
-__all__ = ["CellResult", "Report", "check_my_work", "check_notebook", "unsaved_functions"]
+__all__ = ["NO_EXIT", "CellResult", "Report", "check_my_work", "check_notebook", "unsaved_functions"]
+
+
+NO_EXIT = r'''
+def __colorlab_no_exit():
+    # quit()/exit() would stop the kernel's loop 0.1 s later, racing the next cell: while checking
+    # or grading they stop the cell that calls them instead, every run alike (the grader flags it)
+    class QuitWhileGrading(Exception):
+        pass
+    def refuse(*args, **kwargs):
+        raise QuitWhileGrading("quit() and exit() stop this cell while grading, not the kernel")
+    get_ipython().ask_exit = refuse
+__colorlab_no_exit()
+del __colorlab_no_exit
+'''
+"""Run first in a kernel that checks or grades a notebook: quit() and exit() stop only their cell."""
 
 
 @dataclass(frozen=True)
@@ -38,7 +53,8 @@ def check_notebook(path: str | Path, timeout: int = 120) -> list[CellResult]:
 
     p = Path(path)
     nb = nbformat.read(p, as_version=4)
-    nb.cells = [c for c in nb.cells if "check_my_work(" not in c.source]
+    checked = [c for c in nb.cells if "check_my_work(" not in c.source]
+    nb.cells = [nbformat.v4.new_code_cell(NO_EXIT), *checked]     # quit() stops its cell, not the check
     # the checking kernel's own stderr (ipykernel's "running over TCP" warning, ...) is not the
     # student's business: it would appear as a red box under the check cell
     NotebookClient(nb, timeout=timeout, allow_errors=True, kernel_name="python3",

@@ -35,6 +35,8 @@ from nbclient.exceptions import CellTimeoutError, DeadKernelError
 from nbformat import NotebookNode
 from nbgrader.preprocessors import Execute
 
+from colorlab.classroom.checkwork import NO_EXIT
+
 from . import checks, probe, sandbox
 
 SANDBOX_KERNEL = "colorlab-sandbox"
@@ -59,17 +61,7 @@ def __colorlab_block(names, assignment):
                         setattr(mod, attr, stub(n))
 __colorlab_block(__NAMES__, __ASSIGNMENT__)
 del __colorlab_block
-def __colorlab_no_exit():
-    # quit()/exit() would stop the kernel's loop 0.1 s later, racing the next cell: while grading
-    # they stop the cell that calls them instead, every run alike (the judge flags it)
-    class QuitWhileGrading(Exception):
-        pass
-    def refuse(*args, **kwargs):
-        raise QuitWhileGrading("quit() and exit() stop this cell while grading, not the kernel")
-    get_ipython().ask_exit = refuse
-__colorlab_no_exit()
-del __colorlab_no_exit
-"""
+""" + NO_EXIT
 
 
 def _output_error(message: str) -> NotebookNode:
