@@ -360,52 +360,51 @@ def read_attention(course: Course, assignment: str) -> dict[str, list[str]]:
     return json.loads(f.read_text()) if f.exists() else {}
 
 
-def _comment(course: Course, assignment: str, notes: dict[str, list[str]]) -> None:
-    """Each graded student's findings, at the head of the first comment of each notebook in the
-    gradebook (formgrader and the feedback show it)."""
-    if not notes:
+def _submissions(course: Course, assignment: str, students, create: bool = False):
+    """(student, submission) from the gradebook, then one commit; `create`: a student nbgrader
+    never recorded gets an (empty) submission, else is skipped."""
+    if not students:
         return
     from nbgrader.api import Gradebook, MissingEntry
 
     with Gradebook(f"sqlite:///{course.root / 'gradebook.db'}") as gb:
-        for sid, lines in notes.items():
+        for sid in students:
             try:
                 sub = gb.find_submission(assignment, sid)
             except MissingEntry:
-                continue
-            text = "\n".join(f"colorlab: {line}" for line in lines)
-            for nb in sub.notebooks:
-                if nb.comments:
-                    first = min(nb.comments, key=lambda c: c.name)
-                    first.auto_comment = f"{text}\n\n{first.auto_comment or ''}".rstrip()
+                if not create:
+                    continue
+                gb.update_or_create_student(sid)
+                try:
+                    sub = gb.add_submission(assignment, sid)
+                except Exception:
+                    continue
+            yield sid, sub
             gb.db.commit()
+
+
+def _comment(course: Course, assignment: str, notes: dict[str, list[str]]) -> None:
+    """Each graded student's findings, at the head of the first comment of each notebook in the
+    gradebook (formgrader and the feedback show it)."""
+    for sid, sub in _submissions(course, assignment, notes):
+        text = "\n".join(f"colorlab: {line}" for line in notes[sid])
+        for nb in sub.notebooks:
+            if nb.comments:
+                first = min(nb.comments, key=lambda c: c.name)
+                first.auto_comment = f"{text}\n\n{first.auto_comment or ''}".rstrip()
 
 
 def _zero_failed(course: Course, assignment: str, failed: dict[str, str]) -> None:
     """A submission nbgrader gave up on scores 0 in the gradebook, with the reason as each
     cell's comment: the gradebook must say what the last grading found, not keep an older
     run's scores (nbgrader's "Removing failed assignment" leaves them)."""
-    if not failed:
-        return
-    from nbgrader.api import Gradebook, MissingEntry
-
-    with Gradebook(f"sqlite:///{course.root / 'gradebook.db'}") as gb:
-        for sid, why in failed.items():
-            try:
-                sub = gb.find_submission(assignment, sid)
-            except MissingEntry:
-                gb.update_or_create_student(sid)
-                try:
-                    sub = gb.add_submission(assignment, sid)
-                except Exception:
-                    continue
-            for nb in sub.notebooks:
-                for g in nb.grades:
-                    g.auto_score = 0.0
-                    g.manual_score = None
-                for c in nb.comments:
-                    c.auto_comment = f"not graded: {why}"
-            gb.db.commit()
+    for sid, sub in _submissions(course, assignment, failed, create=True):
+        for nb in sub.notebooks:
+            for g in nb.grades:
+                g.auto_score = 0.0
+                g.manual_score = None
+            for c in nb.comments:
+                c.auto_comment = f"not graded: {failed[sid]}"
 
 
 def _why(log: str) -> str:
