@@ -180,6 +180,9 @@ def main(n: int = 8) -> int:
             "small_cell_one_busy_p95_ms": round(pct(loaded, 0.95) * 1e3, 1),
         }, machine=start_machine)
         print(f"  recorded in {out}")
+    except BaseException:
+        print(f"--- hub log (last lines) ---\n{hub.tail(12000)}")
+        raise
     finally:
         hub.close(show_log=False)
     return 0

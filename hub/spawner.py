@@ -104,14 +104,15 @@ def _mount(src: str | None, target: str, flags: int, fstype: str | None = None, 
 
 
 def confine(keep: list[str], tmp_size: str = "256m", exchange: str | None = None,
-            inbound: int | None = None) -> None:
+            home: Path | None = None) -> None:
     """In a new mount namespace (as root, before exec), for a student's server:
     - /tmp and /var/tmp become small tmpfs of this server's own (their pages count against the
       student's memory limit);
     - the exchange (`exchange`, nbgrader's root, holding the course's folder) becomes a view of its
-      own: outbound and feedback as they are, inbound the student's own folder (on their volume;
-      `inbound` is a descriptor of it, checked when opened: the student cannot swap it for a link
-      afterwards), the root a tiny tmpfs (nbgrader insists that it be writable);
+      own: outbound and feedback as they are, inbound the student's own folder in `home` (on their
+      volume; opened without following links and checked, then bound by that descriptor, so the
+      student cannot swap it for a link), the root a tiny tmpfs (nbgrader insists that it be
+      writable);
     - the root filesystem and the folders in `keep` become read-only.
     The home is the student's volume, a mount of its own, and stays writable. So a student's
     server can write nowhere but the student's own volume and memory."""
@@ -125,6 +126,8 @@ def confine(keep: list[str], tmp_size: str = "256m", exchange: str | None = None
     under = [k for k in keep if any(k == b or k.startswith(b + "/") for b in bases)]
     fds = {k: os.open(k, os.O_PATH | os.O_DIRECTORY) for k in under}
     shown: dict[str, int] = {}
+    # opened in this namespace (a descriptor from another one cannot be a bind's source)
+    inbound = volumes.open_inbound(home) if home is not None else None
     if exchange:
         for course in os.listdir(exchange):
             for sub in ("outbound", "feedback"):
@@ -151,7 +154,7 @@ def confine(keep: list[str], tmp_size: str = "256m", exchange: str | None = None
                 _mount(None, target, MS_REMOUNT | MS_BIND | MS_NOSUID | MS_NODEV)
     for target in ro:
         _mount(None, target, MS_REMOUNT | MS_BIND | MS_RDONLY | MS_NOSUID | MS_NODEV)
-    for fd in [*fds.values(), *shown.values()]:
+    for fd in [*fds.values(), *shown.values(), *([inbound] if inbound is not None else [])]:
         os.close(fd)
 
 
@@ -169,7 +172,6 @@ class ClassSpawner(LocalProcessSpawner):
 
     _cgroups: list[Path] = []
     _confined: bool = False
-    _fds: list[int] = []
 
     def make_preexec_fn(self, name):
         drop_root = super().make_preexec_fn(name)
@@ -177,22 +179,22 @@ class ClassSpawner(LocalProcessSpawner):
         tasks = self.tasks_limit
         confined = self._confined
         keep, tmp_size, exchange = list(self.keep), self.tmp_size, self.exchange or None
-        # opened and checked here, in the hub, before the fork: what preexec binds is this folder
-        inbound = volumes.open_inbound(self._home_path()) if confined else None
-        if inbound is not None:
-            self._fds.append(inbound)
+        home = self._home_path() if confined else None
 
         def preexec() -> None:
             # still root here (after fork, before exec): join the student's cgroups, confine, drop
-            for p in procs:
-                with open(p, "w") as f:
-                    f.write(str(os.getpid()))
-            if tasks:
-                resource.setrlimit(resource.RLIMIT_NPROC, (tasks, tasks))
-            if confined:
-                confine(keep, tmp_size, exchange, inbound)
-                os.close(inbound)
-            drop_root()
+            try:
+                for p in procs:
+                    with open(p, "w") as f:
+                        f.write(str(os.getpid()))
+                if tasks:
+                    resource.setrlimit(resource.RLIMIT_NPROC, (tasks, tasks))
+                if confined:
+                    confine(keep, tmp_size, exchange, home)
+                drop_root()
+            except BaseException as exc:  # subprocess reports only "Exception occurred in preexec_fn"
+                os.write(2, f"[colorlab] starting {name}'s server failed: {exc!r}\n".encode())
+                raise
 
         return preexec
 
@@ -231,13 +233,7 @@ class ClassSpawner(LocalProcessSpawner):
             ", ".join(map(str, self._cgroups)) or "none",
             "".join(f"; {k} limit NOT enforced by a cgroup" for k, ok in held.items() if not ok),
         )
-        self._fds = []
-        try:
-            return await super().start()
-        finally:  # the child has its copy (preexec runs before close_fds); the hub's is not needed
-            for fd in self._fds:
-                os.close(fd)
-            self._fds = []
+        return await super().start()
 
     async def stop(self, now=False):
         await super().stop(now=now)
