@@ -146,7 +146,8 @@ def main(n: int = 8) -> int:
         )
         print(
             f"  cells: p50 {statistics.median(ran):.1f} s per student, "
-            f"{cells_wall:.1f} s for the class at once"
+            f"{cells_wall:.1f} s for the class at once ({hubharness.Kernel.reconnects} websocket(s) "
+            "closed by the server before their kernel answered, reconnected as JupyterLab does)"
         )
         print(
             f"  memory per student (PSS, server + kernel): p50 {statistics.median(mem) / 2**20:.0f} MiB, "
@@ -170,6 +171,7 @@ def main(n: int = 8) -> int:
             "all_up_s": round(all_up, 1),
             "cells_p50_s": round(statistics.median(ran), 2),
             "class_cells_wall_s": round(cells_wall, 1),
+            "websocket_reconnects": hubharness.Kernel.reconnects,
             "memory_p50_mib": round(statistics.median(mem) / 2**20),
             "memory_p95_mib": round(per / 2**20),
             "hub_proxy_mib": round(hub_pss / 2**20),

@@ -267,8 +267,13 @@ class Kernel:
     def __init__(self, hub: Hub, user: str, kid: str, ws):
         self.hub, self.user, self.kid, self.ws = hub, user, kid, ws
 
+    reconnects = 0  # in all: websockets the server closed before the kernel answered (see start)
+
     @classmethod
-    async def start(cls, hub: Hub, user: str) -> Kernel:
+    async def start(cls, hub: Hub, user: str, tries: int = 3) -> Kernel:
+        """A new kernel, answering. When a whole class starts kernels at once, jupyter_server may
+        give up on a kernel's first reply (kernel_info_timeout) and close the websocket;
+        JupyterLab reconnects then, and so does this (counted in Kernel.reconnects)."""
         from tornado.httpclient import HTTPRequest
         from tornado.websocket import websocket_connect
 
@@ -278,10 +283,18 @@ class Kernel:
         kid = r.json()["id"]
         ws_url = f"ws://127.0.0.1:{hub.port}/user/{user}/api/kernels/{kid}/channels"
         headers = {"Authorization": f"token {hub.token}"}
-        # a class starting its kernels at once on a busy machine: tornado's 20 s default is short
-        request = HTTPRequest(ws_url, headers=headers, connect_timeout=180, request_timeout=180)
-        ws = await websocket_connect(request)
-        return cls(hub, user, kid, ws)
+        for attempt in range(tries):
+            # a class starting its kernels at once on a busy machine: tornado's 20 s default is short
+            request = HTTPRequest(ws_url, headers=headers, connect_timeout=180, request_timeout=180)
+            kernel = cls(hub, user, kid, await websocket_connect(request))
+            try:
+                await kernel.run("", timeout=300)
+                return kernel
+            except RuntimeError as exc:
+                if "websocket closed" not in str(exc) or attempt == tries - 1:
+                    raise
+                Kernel.reconnects += 1
+        raise AssertionError("unreachable")
 
     async def run(self, code: str, timeout: float = 300) -> str:
         """Execute `code`; its stdout. A Python error in it raises RuntimeError."""
