@@ -43,7 +43,7 @@ TEXT = {
         "lessons": "Lessons", "exercises": "Exercises",
         "lessons_intro": "The nine lessons, run with their figures. To run them yourself and move the "
                          "sliders, open them in JupyterLab (`./kit lab`).",
-        "exercises_intro": "The graded exercises as a student receives them: the statements, without "
+        "exercises_intro": "The exercises as a student receives them: the statements, without "
                            "the code cells. Open them in JupyterLab to work on them.",
         "ex_note": "This page shows the exercise's text only. The notebook with its function stubs and "
                    "its visible tests is in `exercises/` of your lab folder (or on the class hub).",
