@@ -42,3 +42,23 @@ def site_packages(ws: Path) -> Path:
     found = list((ws / "install" / "color_follower" / "lib").glob("python3*/site-packages"))
     assert len(found) == 1
     return found[0]
+
+
+def master_lines(marker: str, assignment: str = "*") -> list[str]:
+    """Lines between a master's BEGIN/END `marker` (SOLUTION or HIDDEN TESTS), longer than 25
+    characters: what must never reach a student (the bundle, the site)."""
+    import json
+
+    out = []
+    for nb in (Path(__file__).resolve().parents[1] / "exercises").glob(f"{assignment}/*.ipynb"):
+        for cell in json.loads(nb.read_text())["cells"]:
+            inside = False
+            for line in "".join(cell["source"]).splitlines():
+                if f"BEGIN {marker}" in line:
+                    inside = True
+                elif f"END {marker}" in line:
+                    inside = False
+                elif inside and len(line.strip()) > 25:
+                    out.append(line.strip())
+    return out
+

@@ -13,28 +13,13 @@ import zipfile
 from pathlib import Path
 
 import pytest
+from helpers import master_lines
 
 from colorlab.tools import bundle
 from colorlab.tools.lessons import lesson_notebooks
 
 ROOT = Path(__file__).resolve().parents[1]
 RELEASED = ["ex1_hsv_masks", "ex4_control"]
-
-
-def _master_lines(assignment: str, marker: str) -> list[str]:
-    """Lines between a master's BEGIN/END `marker` (SOLUTION or HIDDEN TESTS)."""
-    out = []
-    for nb in (ROOT / "exercises" / assignment).glob("*.ipynb"):
-        for cell in json.loads(nb.read_text())["cells"]:
-            inside = False
-            for line in "".join(cell["source"]).splitlines():
-                if f"BEGIN {marker}" in line:
-                    inside = True
-                elif f"END {marker}" in line:
-                    inside = False
-                elif inside and len(line.strip()) > 25:
-                    out.append(line.strip())
-    return out
 
 
 @pytest.fixture(scope="module")
@@ -74,8 +59,8 @@ def test_bundle_leaks_nothing(built):
     out, zpath = built
     z = zipfile.ZipFile(zpath)
     every = RELEASED + ["ex2_morphology", "ex3_contours", "ex5_follower"]
-    hidden = [line for a in every for line in _master_lines(a, "HIDDEN TESTS")]
-    solutions = [line for a in every for line in _master_lines(a, "SOLUTION")]
+    hidden = [line for a in every for line in master_lines("HIDDEN TESTS", a)]
+    solutions = [line for a in every for line in master_lines("SOLUTION", a)]
     # (since issue 12 most hidden checks live in the grader, grading/colorlab_grading/, which the
     # bundle leaves out whole; the masters keep a few hidden lines)
     assert hidden and len(solutions) > 10

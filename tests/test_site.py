@@ -18,6 +18,7 @@ import pytest
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "docs"))
 import sitebuild  # noqa: E402
+from helpers import master_lines  # noqa: E402
 
 pytest.importorskip("sphinx")
 pytest.importorskip("myst_nb")
@@ -148,24 +149,9 @@ def test_the_lessons_show_their_figures_and_widgets_as_pictures(site):
         assert "<img" in text[at - 2000: at], "the tuner's picture is not shown above its note"
 
 
-def _master_lines(marker: str) -> list[str]:
-    out = []
-    for nb in (ROOT / "exercises").glob("*/*.ipynb"):
-        for cell in json.loads(nb.read_text())["cells"]:
-            inside = False
-            for line in "".join(cell["source"]).splitlines():
-                if f"BEGIN {marker}" in line:
-                    inside = True
-                elif f"END {marker}" in line:
-                    inside = False
-                elif inside and len(line.strip()) > 25:
-                    out.append(line.strip())
-    return out
-
-
 def test_no_solution_or_hidden_test_reaches_the_site(site):
     out, pages = site
-    secrets = _master_lines("SOLUTION") + _master_lines("HIDDEN TESTS")
+    secrets = master_lines("SOLUTION") + master_lines("HIDDEN TESTS")
     assert secrets, "the masters' solutions were not found"
     text = "\n".join(p.read_text(encoding="utf-8", errors="replace") for p in out.rglob("*")
                      if p.is_file() and p.suffix in (".html", ".txt", ".js", ".json", ".ipynb"))
