@@ -10,12 +10,14 @@ wheels' generated classes check each field in Python, which Humble's always do (
 
 from __future__ import annotations
 
+import contextlib
 import itertools
 import json
 import os
 import signal
 import subprocess
 import sys
+import threading
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -268,6 +270,27 @@ class Tester:
         self.executor.shutdown(timeout_sec=1.0)
         self.node.destroy_node()
         self.rclpy.shutdown(context=self.context)
+
+
+@contextlib.contextmanager
+def camera(domain: int, frame, period: float = 0.1):
+    """A Tester publishing `frame` every `period` s from a thread, for as long as the block runs."""
+    t = Tester(domain)
+    stop = threading.Event()
+
+    def publish() -> None:
+        while not stop.is_set():
+            t.publish(frame)
+            time.sleep(period)
+
+    thread = threading.Thread(target=publish, daemon=True)
+    thread.start()
+    try:
+        yield t
+    finally:
+        stop.set()
+        thread.join(timeout=2)
+        t.close()
 
 
 def frame_fields(color: str = "red", bearing_deg: float = 20.0, distance_m: float = 0.5,

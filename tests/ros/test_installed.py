@@ -5,7 +5,7 @@ import subprocess
 import sys
 
 from helpers import site_packages
-from rosharness import Tester, frame_fields, next_domain, ros_env
+from rosharness import Tester, camera, frame_fields, next_domain, ros_env
 
 
 def test_installed_node_follows(workspace, tmp_path):
@@ -74,8 +74,6 @@ def test_installed_guard_and_profile_stop_the_robot_after_a_sigkill(workspace, t
 def test_installed_preflight_runs_on_the_robot_with_its_camera(workspace, tmp_path):
     """`ros2 run color_follower preflight` from the install space alone (no colorlab.tools there):
     every check runs, the camera's is answered from a live rgb8 topic with padded rows."""
-    import threading
-    import time
 
     domain = next_domain()
     env = ros_env(domain)
@@ -86,25 +84,10 @@ def test_installed_preflight_runs_on_the_robot_with_its_camera(workspace, tmp_pa
                                                   / "fastdds_robot.xml"))
     env["FASTDDS_DEFAULT_PROFILES_FILE"] = env["FASTRTPS_DEFAULT_PROFILES_FILE"]
     assert not (sp / "colorlab" / "tools").exists()
-    t = Tester(domain)
-    frame = frame_fields("red", 10.0)
-    stop = threading.Event()
-
-    def camera():
-        while not stop.is_set():
-            t.publish(frame)
-            time.sleep(0.1)
-
-    thread = threading.Thread(target=camera, daemon=True)
-    thread.start()
-    try:
+    with camera(domain, frame_fields("red", 10.0)):
         run = subprocess.run([sys.executable, str(prefix / "lib" / "color_follower" / "preflight"),
                               "--listen", "2", "--ros-args", "-r", "__node:=preflight"],
                              env=env, cwd=tmp_path, capture_output=True, text=True, timeout=60)
-    finally:
-        stop.set()
-        thread.join(timeout=2)
-        t.close()
     out = run.stdout
     assert "[ok  ] pipeline: a red disc is tracked" in out, out + run.stderr
     assert "[ok  ] camera topic: rgb8 320x240" in out and "rows padded" in out, out

@@ -1,9 +1,7 @@
 """preflight against a live camera topic (the test publishes rgb8 frames with padded rows)."""
 
-import threading
-import time
 
-from rosharness import Tester, frame_fields, next_domain
+from rosharness import camera, frame_fields, next_domain
 
 from colorlab.preflight import check_camera
 
@@ -11,23 +9,8 @@ from colorlab.preflight import check_camera
 def test_camera_topic_is_found_with_its_encoding_and_rate(monkeypatch):
     domain = next_domain()
     monkeypatch.setenv("ROS_DOMAIN_ID", str(domain))
-    t = Tester(domain)
-    frame = frame_fields("red", 10.0)
-    stop = threading.Event()
-
-    def camera():
-        while not stop.is_set():
-            t.publish(frame)
-            time.sleep(0.1)
-
-    thread = threading.Thread(target=camera, daemon=True)
-    thread.start()
-    try:
+    with camera(domain, frame_fields("red", 10.0)):
         c = check_camera(listen_s=2.0, discover_s=10.0)
-    finally:
-        stop.set()
-        thread.join(timeout=2)
-        t.close()
     assert c.ok, c.line()
     assert "rgb8 320x240" in c.detail and "rows padded" in c.detail
     rate = float(c.detail.split(",")[-1].split()[0])
