@@ -145,6 +145,10 @@ c.Exchange.path_includes_course = False
 # (a convenience: what protects the course is that a student's Unix user cannot read it).
 STUDENT_SERVER = """\
 c = get_config()  # noqa: F821
+# kernels talk to their server over Unix sockets in the student's runtime folder, not TCP ports on
+# the shared loopback: 40 servers picking random ports raced ("Address already in use", a kernel
+# restarted 5 times and died), and no classmate can reach a kernel's sockets
+c.KernelManager.transport = "ipc"
 c.ServerApp.jpserver_extensions = {
     "nbgrader.server_extensions.formgrader": False,
     "nbgrader.server_extensions.course_list": False,

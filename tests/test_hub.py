@@ -439,6 +439,8 @@ def test_one_student_cannot_starve_the_others(hub):
     for f in ("flood.txt", "release"):
         (home / f).unlink(missing_ok=True)
 
+    conns: list[dict] = []
+
     async def flood_then_check():
         kernel = await hubharness.Kernel.start(hub, attacker)
         try:
@@ -447,6 +449,9 @@ def test_one_student_cannot_starve_the_others(hub):
                 if (home / "flood.txt").exists() or flood.done():
                     break
                 await asyncio.sleep(0.2)
+            # the kernel speaks to its server over Unix sockets in the student's runtime folder
+            runtime = home / ".local" / "share" / "jupyter" / "runtime"
+            conns.extend(json.loads(f.read_text()) for f in runtime.glob("kernel-*.json"))
             try:
                 await asyncio.to_thread(_victim_unaffected, hub, victim)
             finally:
@@ -457,6 +462,7 @@ def test_one_student_cannot_starve_the_others(hub):
             await kernel.close()
 
     n, err = asyncio.run(flood_then_check())
+    assert conns and all(c["transport"] == "ipc" for c in conns), conns
     assert n < 256 and err == str(11), (n, err)  # EAGAIN at the student's limit (256 tasks)
 
     exchange = str(hub.layout.exchange)
