@@ -60,7 +60,14 @@ def test_the_camera_process_is_the_one_that_needs_the_profile(tmp_path):
     subscribers loading it, most are lost (measured 10-19% arrived, against 100%)."""
     import frame_delivery
 
-    results = [frame_delivery.run(3.0, camera=c, node=not c, log_dir=tmp_path) for c in (False, True)]
+    def measured(camera: bool) -> dict:
+        # a run whose two subscribers did not both match the camera (discovery, seen once in an
+        # idle full run) measures nothing: its set-up is made again, once; the checks stay
+        r = frame_delivery.run(3.0, camera=camera, node=not camera, log_dir=tmp_path)
+        return r if r["subscribers"] == 2 else frame_delivery.run(3.0, camera=camera, node=not camera,
+                                                                   log_dir=tmp_path)
+
+    results = [measured(c) for c in (False, True)]
     for r in results:
         assert r["sent"] > 60 and r["subscribers"] == 2 and r["xml_errors"] == []
         assert 0 <= r["received"] <= r["sent"] and 0 <= r["node_frames"] <= r["sent"]
