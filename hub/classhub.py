@@ -406,12 +406,15 @@ def collect(layout: Layout, assignment: str) -> str:
     students = set(layout.settings()["students"])
     inbounds, replaced = [layout.exchange / COURSE_ID / "inbound"], []
     for name in sorted(students):  # each student's own inbound (their servers submit there)
-        own = volumes.inbound_of(Path(pwd.getpwnam(name).pw_dir))
-        st = os.lstat(own) if os.path.lexists(own) else None
-        if st is not None and st.st_uid == 0 and os.path.isdir(own) and not os.path.islink(own):
-            inbounds.append(own)
-        elif st is not None:
+        home = Path(pwd.getpwnam(name).pw_dir)
+        try:  # the same check the spawner makes before it binds the folder
+            os.close(volumes.open_inbound(home))
+        except FileNotFoundError:
+            continue  # never set up (no volume here)
+        except OSError:
             replaced.append(name)
+            continue
+        inbounds.append(volumes.inbound_of(home))
     found = intake.vet(inbounds, assignment, students, layout.course / "set-aside" / assignment)
     for name in replaced:
         found.note(name, f"{volumes.INBOUND} in their home is not the hub's folder any more (replaced "
